@@ -1,0 +1,146 @@
+"""Benchmark: Lord 15-50 stream and sgtoft() driver cost (Volpe & Khosla 1993, sec. 5.3, 5.5).
+
+In-process figures (no middleware):
+  1. the emulated schedule: set rate, transfers/s, inter-set jitter p50/p99,
+     clumping (mean gap, clump length, duty) for the paper and modern presets;
+  2. CPU time per set of SgtoftDriver.process (p50/p99) and of LordStream.acquire,
+     against the paper's 60 us for sgtoft() on the MC3200 (Fig 3) and the 25 %
+     of the 68020 spent servicing 3328 transfers/s (sec. 5.5);
+  3. a wall-clock paced run: sets produced and converted in real time at
+     416 Hz (sleep to each set's stamp), achieved rate and wake-up jitter.
+
+Figures are printed, never asserted. Rerun:
+    PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py [--sets N] [--realtime S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from force_sensor_driver import (LordStream, LordStreamConfig, LowPassConfig, SgtoftConfig,
+                                 SgtoftDriver, schedule_stats, tool_weight_wrench)
+
+PAPER_SGTOFT_US = 60.0          # Fig 3, MC3200
+PAPER_TRANSFER_US = 20.0 + 60.0  # sec. 5.5: ~20 us handler + 60 us overhead per value
+PAPER_INTERRUPT_LOAD = 0.25     # sec. 5.5: "at least 25 %"
+
+
+def schedule_rows(seconds: float):
+    rows = []
+    for name, cfg in (("paper 416 Hz", LordStreamConfig()),
+                      ("modern 1 kHz", LordStreamConfig.modern(1000.0)),
+                      ("modern 7 kHz", LordStreamConfig.modern(7000.0))):
+        stream = LordStream(cfg)
+        sets = []
+        while stream.next_stamp() < seconds:
+            sets.append(stream.acquire(np.zeros(6)))
+        st = schedule_stats(np.array([s.stamp_s for s in sets]),
+                            np.array([s.transfer_times_s for s in sets]), cfg.period_s)
+        rows.append((name, cfg, st))
+    return rows
+
+
+def _rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def cpu_per_set(n_sets: int, order: int):
+    """p50/p99 wall time (us) of acquire and process over n_sets, single thread."""
+    stream = LordStream(LordStreamConfig(seed=1))
+    drv = SgtoftDriver(SgtoftConfig.from_calibration(
+        stream.calibration, tare_sets=32,
+        lowpass=LowPassConfig(order=order, cutoff_hz=30.0)))
+    r = _rot_x(0.3)
+    while drv.taring:
+        drv.process_set(stream.acquire(tool_weight_wrench(r)), r_world_sensor=r)
+    r_out, p_out = _rot_x(-0.1), np.array([0.0, 0.0, 0.12])
+    t_acq = np.empty(n_sets)
+    t_drv = np.empty(n_sets)
+    for k in range(n_sets):
+        rk = _rot_x(0.3 + 1e-4 * k)
+        w = tool_weight_wrench(rk)
+        t0 = time.perf_counter_ns()
+        s = stream.acquire(w)
+        t1 = time.perf_counter_ns()
+        res = drv.process_set(s, r_world_sensor=rk, r_out_sensor=r_out, p_out_sensor=p_out)
+        t2 = time.perf_counter_ns()
+        t_acq[k], t_drv[k] = (t1 - t0) * 1e-3, (t2 - t1) * 1e-3
+        if not res.valid:
+            raise RuntimeError(f"unexpected invalid set: {res.flags}")
+    return (np.percentile(t_acq, [50, 99]), np.percentile(t_drv, [50, 99]), drv.lag_s)
+
+
+def paced_run(seconds: float):
+    """Produce and convert sets in real time; returns (rate, wake p50/p99, interval p50/p99)."""
+    cfg = LordStreamConfig(seed=2)
+    t0 = time.monotonic() + 0.01
+    stream = LordStream(cfg, t0_s=t0)
+    drv = SgtoftDriver(SgtoftConfig.from_calibration(stream.calibration, compensate_tool=False))
+    wakes, late = [], []
+    while stream.next_stamp() < t0 + seconds:
+        due = stream.next_stamp()
+        delay = due - time.monotonic()
+        if delay > 0.0:
+            time.sleep(delay)
+        now = time.monotonic()
+        drv.process_set(stream.acquire(np.zeros(6)))
+        wakes.append(now)
+        late.append(now - due)
+    wakes = np.array(wakes)
+    dev = np.abs(np.diff(wakes) - cfg.period_s)
+    rate = (wakes.size - 1) / (wakes[-1] - wakes[0])
+    return (rate, np.percentile(late, [50, 99]), np.percentile(dev, [50, 99]), wakes.size)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sets", type=int, default=20000, help="sets timed for CPU cost")
+    ap.add_argument("--sim-seconds", type=float, default=5.0, help="emulated schedule span, s")
+    ap.add_argument("--realtime", type=float, default=2.0, help="paced wall-clock run, s (0: skip)")
+    args = ap.parse_args(argv)
+
+    print("== emulated schedule (%.1f s of sensor clock) ==" % args.sim_seconds)
+    print(f"{'preset':<14}{'sets/s':>10}{'transfers/s':>13}{'jit p50 us':>12}{'jit p99 us':>12}"
+          f"{'gap us':>9}{'clump us':>10}{'duty':>7}")
+    for name, cfg, st in schedule_rows(args.sim_seconds):
+        print(f"{name:<14}{st.set_rate_hz:>10.2f}{st.transfers_per_s:>13.1f}"
+              f"{st.jitter_p50_s * 1e6:>12.3f}{st.jitter_p99_s * 1e6:>12.3f}"
+              f"{st.mean_gap_s * 1e6:>9.1f}{st.mean_clump_s * 1e6:>10.1f}{st.duty:>7.2f}")
+    print("paper (Figs 5-6, sec. 5.5): 416 sets/s, 3328 transfers/s, gap A+B+C+D = 120-245 us")
+
+    print("\n== CPU per set, %d sets, this machine, one thread ==" % args.sets)
+    print(f"{'routine':<34}{'p50 us':>9}{'p99 us':>9}{'load @416Hz':>13}{'load @7kHz':>12}")
+    for order in (0, 2):
+        acq, drv, lag = cpu_per_set(args.sets, order)
+        label = f"SgtoftDriver.process (filter {order})"
+        print(f"{label:<34}{drv[0]:>9.1f}{drv[1]:>9.1f}{drv[0] * 416e-6:>12.2%}"
+              f"{drv[0] * 7000e-6:>12.2%}")
+        if order == 0:
+            print(f"{'LordStream.acquire (emulator)':<34}{acq[0]:>9.1f}{acq[1]:>9.1f}"
+                  f"{acq[0] * 416e-6:>12.2%}{acq[0] * 7000e-6:>12.2%}")
+        else:
+            print(f"  (2nd-order 30 Hz low-pass adds a DC lag of {lag * 1e3:.2f} ms)")
+    print(f"{'paper sgtoft() on MC3200 (Fig 3)':<34}{PAPER_SGTOFT_US:>9.1f}{'':>9}"
+          f"{PAPER_SGTOFT_US * 416e-6:>12.2%}")
+    print(f"{'paper interrupts on 68020 (5.5)':<34}{PAPER_TRANSFER_US:>9.1f}{'/xfer':>9}"
+          f"{PAPER_TRANSFER_US * 3328e-6:>12.2%}   (paper: 'at least {PAPER_INTERRUPT_LOAD:.0%}')")
+
+    if args.realtime > 0.0:
+        rate, late, dev, n = paced_run(args.realtime)
+        print("\n== paced wall-clock run, %.1f s, %d sets ==" % (args.realtime, n))
+        print(f"achieved set rate     {rate:10.2f} Hz   (target 416)")
+        print(f"wake-up lateness      p50 {late[0] * 1e6:8.1f} us   p99 {late[1] * 1e6:8.1f} us")
+        print(f"inter-set jitter      p50 {dev[0] * 1e6:8.1f} us   p99 {dev[1] * 1e6:8.1f} us")
+
+    print("\nrerun: cd /work/main && PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py "
+          + " ".join(sys.argv[1:]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

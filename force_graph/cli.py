@@ -1,0 +1,392 @@
+"""``fgraph``: the ``ros2`` command-line verbs for a force_graph domain.
+
+    fgraph topic list | info TOPIC [-v] | echo TOPIC [TYPE] [--once] [--field a.b] | hz TOPIC
+    fgraph topic pub [-r HZ] [-t N] [--once] TOPIC TYPE "{yaml}"
+    fgraph node list
+    fgraph interface list | show TYPE
+    fgraph run NODE [--ros-args ...]
+    fgraph bag info | reindex | record | play ...
+
+The domain id comes from ``ROS_DOMAIN_ID`` and DDS uses the project's loopback
+configuration unless ``CYCLONEDDS_URI`` is set. User errors print one line on
+stderr and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import sys
+import time
+
+import yaml
+
+from . import dds_config, msgs, names, qos as qos_mod
+from . import registry
+
+EXIT_USAGE = 2
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+# ----- helpers ----------------------------------------------------------------------------------
+
+def _observer():
+    from .graph import GraphObserver
+    return GraphObserver()
+
+
+def _topic_type(obs, topic: str, given: str | None, wait_s: float) -> str:
+    if given:
+        try:
+            msgs.get(given)
+        except msgs.UnknownTypeError as exc:
+            raise CliError(str(exc)) from None
+        return msgs.normalize_name(given)
+    found: set[str] = set()
+
+    def seen(o):
+        found.clear()
+        found.update(o.topics().get(topic, set()))
+        return bool(found)
+    if not obs.wait_for(seen, wait_s):
+        raise CliError(f"topic '{topic}' not found (give its type as an argument to wait for it)")
+    if len(found) > 1:
+        raise CliError(f"topic '{topic}' has several types: {', '.join(sorted(found))}")
+    return found.pop()
+
+
+def _profile_from_args(args, base: qos_mod.QosProfile) -> qos_mod.QosProfile:
+    changes = {}
+    if getattr(args, "qos_profile", None):
+        base = qos_mod.by_name(args.qos_profile)
+    if getattr(args, "qos_reliability", None):
+        changes["reliability"] = args.qos_reliability
+    if getattr(args, "qos_durability", None):
+        changes["durability"] = args.qos_durability
+    if getattr(args, "qos_depth", None):
+        changes["depth"] = args.qos_depth
+    return base.replace(**changes)
+
+
+def _add_qos_args(p):
+    p.add_argument("--qos-profile", choices=sorted(qos_mod.PROFILES))
+    p.add_argument("--qos-reliability", choices=[qos_mod.RELIABLE, qos_mod.BEST_EFFORT])
+    p.add_argument("--qos-durability", choices=[qos_mod.VOLATILE, qos_mod.TRANSIENT_LOCAL])
+    p.add_argument("--qos-depth", type=int)
+
+
+def _adapted_qos(obs, topic: str) -> qos_mod.QosProfile:
+    """Like ros2cli: best effort if any publisher is, transient local if all publishers are."""
+    from cyclonedds.core import Policy
+    pubs = obs.publishers(topic)
+    rel = qos_mod.RELIABLE
+    dur = qos_mod.TRANSIENT_LOCAL if pubs else qos_mod.VOLATILE
+    for ep in pubs:
+        q = ep.qos
+        if q is not None and Policy.Reliability.BestEffort in q:
+            rel = qos_mod.BEST_EFFORT
+        if q is None or Policy.Durability.TransientLocal not in q:
+            dur = qos_mod.VOLATILE
+    return qos_mod.QosProfile(reliability=rel, durability=dur, depth=10)
+
+
+def _make_node(name: str):
+    from .node import Node
+    import os
+    return Node(f"{name}_{os.getpid()}", install_signal_handlers=True)
+
+
+# ----- topic ------------------------------------------------------------------------------------
+
+def cmd_topic_list(args) -> int:
+    with _observer() as obs:
+        obs.wait_for(lambda o: False, args.spin_time)
+        topics = obs.topics(include_hidden=args.include_hidden_topics)
+    for name in sorted(topics):
+        print(f"{name} [{', '.join(sorted(topics[name]))}]" if args.show_types else name)
+    return 0
+
+
+def cmd_topic_info(args) -> int:
+    topic = names.resolve(args.topic)
+    with _observer() as obs:
+        typ = _topic_type(obs, topic, None, args.spin_time)
+        pubs, subs = obs.publishers(topic), obs.subscribers(topic)
+    print(f"Type: {typ}")
+    print(f"Publisher count: {len(pubs)}")
+    if args.verbose:
+        for ep in pubs:
+            print(f"  endpoint gid {ep.guid}  participant {ep.participant}  qos {ep.qos}")
+    print(f"Subscription count: {len(subs)}")
+    if args.verbose:
+        for ep in subs:
+            print(f"  endpoint gid {ep.guid}  participant {ep.participant}  qos {ep.qos}")
+    return 0
+
+
+def _field(value: dict, path: str | None):
+    if not path:
+        return value
+    for part in path.split("."):
+        if not isinstance(value, dict) or part not in value:
+            raise CliError(f"field '{path}' not in message")
+        value = value[part]
+    return value
+
+
+def cmd_topic_echo(args) -> int:
+    from .convert import to_dict
+    topic = names.resolve(args.topic)
+    with _observer() as obs:
+        typ = _topic_type(obs, topic, args.type, args.spin_time)
+        profile = _profile_from_args(args, _adapted_qos(obs, topic))
+    if args.field:  # validate the field path on an empty message before subscribing
+        _field(to_dict(msgs.get(typ)()), args.field)
+    node = _make_node("fgraph_echo")
+    count = [0]
+
+    def on_msg(msg):
+        value = _field(to_dict(msg), args.field)
+        text = yaml.safe_dump(value, sort_keys=False, default_flow_style=False, allow_unicode=True)
+        sys.stdout.write(text if isinstance(value, dict) else text.replace("\n...\n", "\n"))
+        sys.stdout.write("---\n")
+        sys.stdout.flush()
+        count[0] += 1
+    node.create_subscription(typ, topic, on_msg, profile)
+    limit = 1 if args.once else args.count
+    try:
+        node.spin(until=lambda: limit is not None and count[0] >= limit, timeout=args.timeout)
+    finally:
+        node.destroy()
+    return 0
+
+
+def cmd_topic_hz(args) -> int:
+    import numpy as np
+    topic = names.resolve(args.topic)
+    with _observer() as obs:
+        typ = _topic_type(obs, topic, args.type, args.spin_time)
+        profile = _profile_from_args(args, _adapted_qos(obs, topic))
+    node = _make_node("fgraph_hz")
+    stamps: list[float] = []
+    node.create_subscription(typ, topic, lambda data: stamps.append(time.monotonic()), profile, raw=True,
+                             inline=True)
+    last_print = [time.monotonic()]
+
+    def report():
+        window = np.diff(np.array(stamps[-(args.window + 1):])) if len(stamps) > 1 else np.array([])
+        if window.size:
+            print(f"average rate: {1.0 / window.mean():.3f}\n\tmin: {window.min():.6f}s max: {window.max():.6f}s "
+                  f"std dev: {window.std():.6f}s window: {window.size + 1}", flush=True)
+        else:
+            print("no new messages", flush=True)
+    node.create_timer(1.0, report)
+    try:
+        node.spin(timeout=args.duration)
+    finally:
+        node.destroy()
+    return 0
+
+
+def cmd_topic_pub(args) -> int:
+    from .convert import MessageValueError, from_dict
+    topic = names.resolve(args.topic)
+    try:
+        cls = msgs.get(args.type)
+    except msgs.UnknownTypeError as exc:
+        raise CliError(str(exc)) from None
+    try:
+        data = yaml.safe_load(args.values) if args.values else {}
+    except yaml.YAMLError as exc:
+        raise CliError(f"values are not valid YAML: {str(exc).splitlines()[0]}") from None
+    if data is not None and not isinstance(data, dict):
+        raise CliError(f"values must be a YAML mapping like \"{{field: value}}\", got {args.values!r}")
+    try:
+        from_dict(cls, data)  # validate fully before anything is published
+    except MessageValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.rate <= 0 or not math.isfinite(args.rate):
+        raise CliError(f"rate must be > 0 Hz, got {args.rate}")
+    profile = _profile_from_args(args, qos_mod.DEFAULT)
+    times = 1 if args.once else args.times
+    wait_subs = args.wait_matching_subscriptions
+    if wait_subs is None:
+        wait_subs = 1 if times else 0
+    node = _make_node("fgraph_pub")
+    try:
+        pub = node.create_publisher(cls, topic, profile)
+        deadline = time.monotonic() + args.max_wait_time_secs
+        while pub.matched_count < wait_subs and time.monotonic() < deadline and node.ok:
+            node.spin_once(0.01)
+        sent = [0]
+
+        def tick():
+            msg = from_dict(cls, data, now_ns=node.now_ns())
+            pub.publish(msg)
+            sent[0] += 1
+            if not args.quiet:
+                print(f"publishing #{sent[0]}: {msgs.ros_type_of(cls)}", flush=True)
+        tick()
+        if times is None or times > 1:
+            node.create_timer(1.0 / args.rate, tick)
+            node.spin(until=lambda: times is not None and sent[0] >= times)
+        # let reliable readers acknowledge the last samples before the writer goes away
+        if pub.matched_count:
+            try:
+                pub.writer.wait_for_acks(1_000_000_000)
+            except Exception:  # cyclonedds 11 raises AttributeError on its own timeout path
+                pass
+    finally:
+        node.destroy()
+    return 0
+
+
+# ----- node / interface / run ------------------------------------------------------------------
+
+def cmd_node_list(args) -> int:
+    with _observer() as obs:
+        obs.wait_for(lambda o: False, args.spin_time)
+        nodes = obs.nodes()
+    for n in nodes:
+        print(n)
+    return 0
+
+
+def cmd_interface_list(args) -> int:
+    for name in sorted(msgs.typestore().fielddefs):
+        if "/msg/" in name:
+            print(name)
+    return 0
+
+
+def cmd_interface_show(args) -> int:
+    name = msgs.normalize_name(args.type)
+    try:
+        msgs.get(name)
+    except msgs.UnknownTypeError as exc:
+        raise CliError(str(exc)) from None
+    pkg, _, base = name.split("/")
+    if pkg == msgs.MSG_PACKAGE:
+        print((msgs.msg_dir() / f"{base}.msg").read_text(), end="")
+    else:
+        print(msgs.msgdef(name).split("=" * 80)[0], end="")
+    return 0
+
+
+def cmd_run(args, rest: list[str]) -> int:
+    target = registry.NODES.get(args.node)
+    if target is None:
+        raise CliError(f"unknown node '{args.node}' (known: {', '.join(sorted(registry.NODES))})")
+    module, func = target.split(":")
+    return int(getattr(importlib.import_module(module), func)(rest) or 0)
+
+
+# ----- parser -----------------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="fgraph", description="ROS 2-style tools for a force_graph domain "
+                                "(domain from ROS_DOMAIN_ID).")
+    sub = p.add_subparsers(dest="verb", required=True)
+
+    topic = sub.add_parser("topic", help="topics").add_subparsers(dest="sub", required=True)
+    t = topic.add_parser("list", help="list topics")
+    t.add_argument("-t", "--show-types", action="store_true")
+    t.add_argument("--include-hidden-topics", action="store_true")
+    t.add_argument("--spin-time", type=float, default=1.0, help="discovery wait [s]")
+    t.set_defaults(func=cmd_topic_list)
+
+    t = topic.add_parser("info", help="type and endpoint counts of a topic")
+    t.add_argument("topic")
+    t.add_argument("-v", "--verbose", action="store_true")
+    t.add_argument("--spin-time", type=float, default=2.0)
+    t.set_defaults(func=cmd_topic_info)
+
+    t = topic.add_parser("echo", help="print messages as YAML")
+    t.add_argument("topic")
+    t.add_argument("type", nargs="?")
+    t.add_argument("--once", action="store_true")
+    t.add_argument("--count", type=int, help="exit after N messages")
+    t.add_argument("--field", help="print only this field (dotted path)")
+    t.add_argument("--timeout", type=float, help="exit after this many seconds")
+    t.add_argument("--spin-time", type=float, default=5.0, help="wait for the topic to appear [s]")
+    _add_qos_args(t)
+    t.set_defaults(func=cmd_topic_echo)
+
+    t = topic.add_parser("hz", help="print the receive rate")
+    t.add_argument("topic")
+    t.add_argument("type", nargs="?")
+    t.add_argument("-w", "--window", type=int, default=10000)
+    t.add_argument("--duration", type=float, help="exit after this many seconds")
+    t.add_argument("--spin-time", type=float, default=5.0)
+    _add_qos_args(t)
+    t.set_defaults(func=cmd_topic_hz)
+
+    t = topic.add_parser("pub", help="publish messages given as YAML")
+    t.add_argument("topic")
+    t.add_argument("type")
+    t.add_argument("values", nargs="?", default="{}")
+    t.add_argument("-r", "--rate", type=float, default=1.0, help="[Hz]")
+    g = t.add_mutually_exclusive_group()
+    g.add_argument("-1", "--once", action="store_true")
+    g.add_argument("-t", "--times", type=int)
+    t.add_argument("-w", "--wait-matching-subscriptions", type=int)
+    t.add_argument("--max-wait-time-secs", type=float, default=5.0)
+    t.add_argument("-q", "--quiet", action="store_true")
+    _add_qos_args(t)
+    t.set_defaults(func=cmd_topic_pub)
+
+    node = sub.add_parser("node", help="nodes").add_subparsers(dest="sub", required=True)
+    t = node.add_parser("list")
+    t.add_argument("--spin-time", type=float, default=1.0)
+    t.set_defaults(func=cmd_node_list)
+
+    iface = sub.add_parser("interface", help="message types").add_subparsers(dest="sub", required=True)
+    iface.add_parser("list").set_defaults(func=cmd_interface_list)
+    t = iface.add_parser("show")
+    t.add_argument("type")
+    t.set_defaults(func=cmd_interface_show)
+
+    t = sub.add_parser("run", help="run a node of this package (ros2 run force_graph NODE)")
+    t.add_argument("node")
+    t.set_defaults(func=None)
+
+    try:
+        from .bag import cli as bag_cli
+    except ImportError:
+        bag_cli = None
+    if bag_cli is not None:
+        bag = sub.add_parser("bag", help="record, play and inspect MCAP bags").add_subparsers(dest="sub",
+                                                                                             required=True)
+        bag_cli.add_parsers(bag)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    dds_config.ensure_config()
+    parser = build_parser()
+    if argv[:1] == ["run"]:
+        if len(argv) < 2 or argv[1].startswith("-"):
+            parser.parse_args(argv)  # prints usage / help
+            return EXIT_USAGE
+        try:
+            return cmd_run(argparse.Namespace(node=argv[1]), argv[2:])
+        except CliError as exc:
+            print(f"fgraph: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (CliError, ValueError) as exc:
+        print(f"fgraph: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

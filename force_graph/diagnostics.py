@@ -1,0 +1,67 @@
+"""Per-node counters and status published as ``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics``.
+
+Every rejected input (NaN, wrong length, unknown frame, malformed CDR, ...) is
+counted here under a short key; timers add their jitter/overrun statistics.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import Counter
+
+from . import msgs, qos
+from .clock import ns_to_stamp
+
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+
+
+class Diagnostics:
+    def __init__(self, node):
+        self.node = node
+        self.counters: Counter = Counter()
+        self.values: dict[str, str] = {}
+        self.level = OK
+        self.message = "ok"
+        self._lock = threading.Lock()
+        self._pub = None
+        self._timer = None
+
+    def count(self, key: str, n: int = 1) -> None:
+        with self._lock:
+            self.counters[key] += n
+
+    def set(self, key: str, value) -> None:
+        with self._lock:
+            self.values[key] = str(value)
+
+    def status(self, level: int, message: str) -> None:
+        self.level, self.message = level, message
+
+    def start(self, period_s: float = 1.0) -> None:
+        """Publish the node's status every ``period_s`` seconds."""
+        if self._pub is None:
+            self._pub = self.node.create_publisher("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics",
+                                                   qos.DEFAULT)
+            self._timer = self.node.create_timer(period_s, self.publish)
+
+    def snapshot(self) -> dict[str, str]:
+        with self._lock:
+            out = {k: str(v) for k, v in sorted(self.counters.items())}
+            out.update(self.values)
+        for i, tm in enumerate(self.node.timers):
+            if tm is self._timer:
+                continue
+            for k, v in tm.stats.summary().items():
+                out[f"timer{i}.{k}"] = f"{v:.6g}" if isinstance(v, float) else str(v)
+        return out
+
+    def publish(self) -> None:
+        arr_cls = msgs.get("diagnostic_msgs/msg/DiagnosticArray")
+        st_cls = msgs.get("diagnostic_msgs/msg/DiagnosticStatus")
+        kv_cls = msgs.get("diagnostic_msgs/msg/KeyValue")
+        status = st_cls(level=self.level, name=self.node.fully_qualified_name, message=self.message,
+                        hardware_id="force_graph",
+                        values=[kv_cls(key=k, value=v) for k, v in self.snapshot().items()])
+        arr = arr_cls(status=[status])
+        ns_to_stamp(self.node.now_ns(), arr.header.stamp)
+        self._pub.publish(arr)

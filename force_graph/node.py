@@ -1,0 +1,400 @@
+"""The node API every force_graph node uses, on Cyclone DDS with ROS 2 wire conventions.
+
+    node = Node("talker", args=sys.argv[1:])
+    pub = node.create_publisher("geometry_msgs/msg/WrenchStamped", "/opspace/force_command", qos.DEFAULT)
+    node.create_timer(0.01, lambda: pub.publish(pub.msg_type()))
+    node.spin()
+
+Execution model: Cyclone's listener thread takes each sample, deserialises it and
+queues the callback; ``spin``/``spin_once`` run queued callbacks and due timers
+one at a time on the calling thread, so a node's callbacks never run concurrently.
+A subscription created with ``inline=True`` runs its callback on the listener
+thread instead (lowest latency; the node then asked for concurrency).
+"""
+
+from __future__ import annotations
+
+import collections
+import signal
+import sys
+import threading
+import time
+import traceback
+from typing import Any, Callable
+
+from . import dds_config, msgs, names, qos as qos_mod, ros_args
+from .clock import Clock, SimClock, Timer, stamp_to_ns
+from .diagnostics import Diagnostics
+from .logging import Logger
+from .params import ParameterError, Parameters
+
+dds_config.ensure_config()
+
+from cyclonedds._clayer import ddspy_take, ddspy_write  # noqa: E402  (after the config is applied)
+from cyclonedds.core import Listener, SampleState, ViewState, InstanceState  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+
+_ANY = SampleState.Any | ViewState.Any | InstanceState.Any
+BUILTIN_PARAMETERS = ("use_sim_time",)
+DISCOVERY_TOPIC = "ros_discovery_info"
+
+
+def _msg_class(msg_type) -> type:
+    return msgs.get(msg_type) if isinstance(msg_type, str) else msg_type
+
+
+class Publisher:
+    """A DDS writer on a ROS topic. ``publish(msg)`` or ``publish_raw(cdr_bytes)``."""
+
+    def __init__(self, node: "Node", msg_type, topic: str, profile: qos_mod.QosProfile):
+        self.node = node
+        self.msg_type = _msg_class(msg_type)
+        self.ros_type = msgs.ros_type_of(self.msg_type)
+        self.topic_name = node.resolve_topic(topic)
+        self.qos = profile
+        self._topic = node._dds_topic(self.msg_type, self.topic_name)
+        self.writer = DataWriter(node.participant, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)))
+        self.published = 0
+
+    def publish(self, msg) -> None:
+        if not isinstance(msg, self.msg_type):
+            raise TypeError(f"{self.topic_name} carries {self.ros_type}, not {type(msg).__name__}")
+        self.writer.write(msg)
+        self.published += 1
+
+    def publish_raw(self, cdr: bytes, timestamp_ns: int | None = None) -> None:
+        """Write already-serialised CDR (with its 4-byte encapsulation header), e.g. from a bag."""
+        if len(cdr) % 4:
+            cdr = cdr + b"\0" * (4 - len(cdr) % 4)
+        ret = ddspy_write(self.writer._ref, cdr)
+        if ret < 0:
+            raise RuntimeError(f"write on {self.topic_name} failed ({ret})")
+        self.published += 1
+
+    @property
+    def matched_count(self) -> int:
+        return len(self.writer.get_matched_subscriptions())
+
+
+class Subscription:
+    """A DDS reader on a ROS topic; the callback gets the message (or ``(bytes, info)`` if raw)."""
+
+    def __init__(self, node: "Node", msg_type, topic: str, callback: Callable, profile: qos_mod.QosProfile,
+                 raw: bool = False, inline: bool = False):
+        self.node = node
+        self.msg_type = _msg_class(msg_type)
+        self.ros_type = msgs.ros_type_of(self.msg_type)
+        self.topic_name = node.resolve_topic(topic)
+        self.callback = callback
+        self.qos = profile
+        self.raw = raw
+        self.inline = inline
+        self.received = 0
+        self.malformed = 0
+        self._topic = node._dds_topic(self.msg_type, self.topic_name)
+        self._listener = Listener(on_data_available=self._on_data)
+        self.reader = DataReader(node.participant, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)),
+                                 listener=self._listener)
+
+    def _on_data(self, reader) -> None:  # Cyclone's listener thread
+        try:
+            samples = ddspy_take(reader._ref, _ANY, 256)
+        except Exception:  # entity deleted during shutdown
+            return
+        if isinstance(samples, int):
+            return
+        for data, info in samples:
+            if info.valid_data:
+                self.deliver(data, info)
+
+    def deliver(self, data: bytes, info) -> None:
+        """Hand one serialised sample to the callback (malformed CDR is counted and dropped)."""
+        self.received += 1
+        if self.raw:
+            item = (data, info)
+        else:
+            try:
+                item = self.msg_type.deserialize(data)
+            except Exception as exc:  # malformed CDR never takes the node down
+                self.malformed += 1
+                self.node.diagnostics.count(f"malformed_cdr{self.topic_name}")
+                self.node.get_logger().warn(f"dropped malformed {self.ros_type} on {self.topic_name}: {exc}",
+                                            throttle_s=1.0)
+                return
+            item.sample_info = info
+        if self.inline:
+            self.node._run_callback(self.callback, item)
+        else:
+            self.node._enqueue(self.callback, item)
+
+    @property
+    def publisher_count(self) -> int:
+        return len(self.reader.get_matched_publications())
+
+
+class Node:
+    """A ROS 2-style node: one DDS participant, its endpoints, timers, parameters and logger."""
+
+    def __init__(self, name: str, namespace: str = "", *, domain_id: int | None = None,
+                 args: list[str] | None = None, parameter_overrides: dict[str, Any] | None = None,
+                 install_signal_handlers: bool = True):
+        self.ros_args = ros_args.parse(list(args or []))
+        self.name = names.validate_node_name(self.ros_args.node_name_override(name) or name)
+        self.namespace = names.validate_namespace(self.ros_args.namespace_override(name) or namespace)
+        self.domain_id = dds_config.check_domain_id(
+            dds_config.default_domain_id() if domain_id is None else domain_id)
+        self._remaps = {}
+        for src, dst in self.ros_args.topic_remaps(name):
+            self._remaps[names.resolve(src, self.namespace, self.name)] = names.resolve(dst, self.namespace, self.name)
+        overrides: dict[str, Any] = {}
+        for path in self.ros_args.params_files:
+            overrides.update(ros_args.load_params_file(path, self.name, self.namespace))
+        overrides.update(self.ros_args.params)
+        overrides.update(self.ros_args.node_params.get(name, {}))
+        overrides.update(parameter_overrides or {})
+        self.parameters = Parameters(overrides=overrides)
+
+        self._queue: collections.deque = collections.deque()
+        self._cond = threading.Condition()
+        self._exec_lock = threading.Lock()
+        self._shutdown = threading.Event()
+        self._timers: list[Timer] = []
+        self._topics: dict[str, Topic] = {}
+        self.publishers: list[Publisher] = []
+        self.subscriptions: list[Subscription] = []
+        self.callback_errors = 0
+
+        self.participant = DomainParticipant(self.domain_id)
+        self.logger = Logger(self.fully_qualified_name, level=self.ros_args.log_level or "INFO")
+        self.diagnostics = Diagnostics(self)
+        use_sim_time = self.declare_parameter("use_sim_time", False, description="take time from /clock")
+        self.clock: Clock = SimClock() if use_sim_time else Clock()
+        self._discovery_writer = None
+        self._active = False  # announced in ros_discovery_info from the first spin on (after start-up checks)
+        self.logger.attach(self.create_publisher("rcl_interfaces/msg/Log", "/rosout", qos_mod.ROSOUT,
+                                                 announce=False), self)
+        if use_sim_time:
+            self.create_subscription("rosgraph_msgs/msg/Clock", "/clock", self._on_clock, qos_mod.CLOCK, inline=True)
+        if install_signal_handlers and threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, self._on_signal)
+
+    # ----- names -------------------------------------------------------------------------
+    @property
+    def fully_qualified_name(self) -> str:
+        return self.namespace.rstrip("/") + "/" + self.name
+
+    def resolve_topic(self, topic: str) -> str:
+        fq = names.resolve(topic, self.namespace, self.name)
+        return self._remaps.get(fq, fq)
+
+    def _dds_topic(self, cls: type, fq_name: str) -> Topic:
+        key = names.to_dds_topic(fq_name) if fq_name.startswith("/") else fq_name
+        topic = self._topics.get(key)
+        if topic is None:
+            topic = Topic(self.participant, key, cls)
+            self._topics[key] = topic
+        elif topic.data_type is not cls:
+            raise TypeError(f"topic {fq_name} already used with another type in this node")
+        return topic
+
+    # ----- entities ----------------------------------------------------------------------
+    def create_publisher(self, msg_type, topic: str, qos: qos_mod.QosProfile = qos_mod.DEFAULT,
+                         announce: bool = True) -> Publisher:
+        pub = Publisher(self, msg_type, topic, qos)
+        self.publishers.append(pub)
+        if announce:
+            self._announce()
+        return pub
+
+    def create_subscription(self, msg_type, topic: str, callback: Callable,
+                            qos: qos_mod.QosProfile = qos_mod.DEFAULT, *, raw: bool = False,
+                            inline: bool = False) -> Subscription:
+        sub = Subscription(self, msg_type, topic, callback, qos, raw=raw, inline=inline)
+        self.subscriptions.append(sub)
+        self._announce()
+        return sub
+
+    def create_timer(self, period_s: float, callback: Callable[[], None]) -> Timer:
+        timer = Timer(period_s, callback, self.clock)
+        self._timers.append(timer)
+        self._wake()
+        return timer
+
+    @property
+    def timers(self) -> list[Timer]:
+        return list(self._timers)
+
+    def declare_parameter(self, name: str, default: Any, **kw) -> Any:
+        """Declare a parameter (type from default; ``unit``, ``range``, ``choices``, ``description``)."""
+        return self.parameters.declare(name, default, **kw)
+
+    def get_parameter(self, name: str) -> Any:
+        return self.parameters.get(name)
+
+    def check_parameters(self) -> None:
+        """Refuse overrides that no declaration claims (call after declaring all parameters)."""
+        unknown = self.parameters.undeclared_overrides(BUILTIN_PARAMETERS)
+        if unknown:
+            raise ParameterError(f"unknown parameter(s) for node '{self.name}': {', '.join(unknown)}")
+
+    def get_logger(self) -> Logger:
+        return self.logger
+
+    def now_ns(self) -> int:
+        return self.clock.now_ns()
+
+    def now(self) -> float:
+        return self.clock.now()
+
+    # ----- graph visibility (rmw_dds_common ros_discovery_info) ------------------------
+    def _announce(self) -> None:
+        if not self._active:
+            return
+        info_cls = msgs.get("rmw_dds_common/msg/ParticipantEntitiesInfo")
+        gid_cls = msgs.get("rmw_dds_common/msg/Gid")
+        node_cls = msgs.get("rmw_dds_common/msg/NodeEntitiesInfo")
+        if self._discovery_writer is None:
+            topic = self._dds_topic(info_cls, DISCOVERY_TOPIC)
+            self._discovery_writer = DataWriter(
+                self.participant, topic,
+                qos=qos_mod.DISCOVERY.to_dds(msgs.type_hash("rmw_dds_common/msg/ParticipantEntitiesInfo")))
+
+        def gid(entity) -> Any:
+            return gid_cls(data=list(entity.guid.bytes))
+        node_info = node_cls(node_namespace=self.namespace, node_name=self.name,
+                             reader_gid_seq=[gid(s.reader) for s in self.subscriptions],
+                             writer_gid_seq=[gid(p.writer) for p in self.publishers])
+        self._discovery_writer.write(info_cls(gid=gid(self.participant), node_entities_info_seq=[node_info]))
+
+    # ----- execution ---------------------------------------------------------------------
+    def _on_clock(self, msg) -> None:
+        self.clock.set_ns(stamp_to_ns(msg.clock))
+        self._wake()
+
+    def _on_signal(self, signum, frame) -> None:
+        self.shutdown()
+
+    def _enqueue(self, callback: Callable, item) -> None:
+        with self._cond:
+            self._queue.append((callback, item))
+            self._cond.notify()
+
+    def _wake(self) -> None:
+        with self._cond:
+            self._cond.notify()
+
+    def _run_callback(self, callback: Callable, *args) -> None:
+        try:
+            callback(*args)
+        except Exception as exc:  # a failing callback is reported, never fatal
+            self.callback_errors += 1
+            self.diagnostics.count("callback_errors")
+            self.logger.error(f"callback {getattr(callback, '__qualname__', callback)} raised "
+                              f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}", throttle_s=1.0)
+
+    def spin_once(self, timeout: float | None = None) -> bool:
+        """Run due timers and at most the queued callbacks; wait up to ``timeout`` s for work."""
+        if not self._active:
+            self._active = True
+            self._announce()
+        with self._exec_lock:
+            ran = self._run_due_timers()
+            if ran:
+                return True
+            wait = timeout
+            for tm in self._timers:
+                due_in = tm.time_until_due()
+                if due_in is not None:
+                    wait = due_in if wait is None else min(wait, due_in)
+            with self._cond:
+                if not self._queue and not self._shutdown.is_set() and (wait is None or wait > 0):
+                    self._cond.wait(wait)
+                item = self._queue.popleft() if self._queue else None
+            if item is not None:
+                self._run_callback(item[0], item[1])
+                ran = True
+            return self._run_due_timers() or ran
+
+    def _run_due_timers(self) -> bool:
+        ran = False
+        for tm in self._timers:
+            if tm.due():
+                try:
+                    tm.fire()
+                except Exception as exc:
+                    self.callback_errors += 1
+                    self.diagnostics.count("callback_errors")
+                    self.logger.error(f"timer callback raised {type(exc).__name__}: {exc}", throttle_s=1.0)
+                ran = True
+        return ran
+
+    def spin(self, until: Callable[[], bool] | None = None, timeout: float | None = None) -> None:
+        """Process callbacks until ``shutdown()`` (SIGINT/SIGTERM), ``until()`` is true or ``timeout`` s."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not self._shutdown.is_set():
+            if until is not None and until():
+                return
+            remaining = None if deadline is None else deadline - time.monotonic()
+            if remaining is not None and remaining <= 0:
+                return
+            self.spin_once(0.1 if remaining is None else min(0.1, remaining))
+
+    @property
+    def ok(self) -> bool:
+        return not self._shutdown.is_set()
+
+    def shutdown(self) -> None:
+        self._shutdown.set()
+        self._wake()
+
+    def destroy(self) -> None:
+        """Shut down and delete the DDS participant (and with it every endpoint)."""
+        self.shutdown()
+        for sub in self.subscriptions:
+            sub.callback = lambda *a: None
+        self.logger.detach()
+        with self._exec_lock:
+            try:
+                self.participant._delete()  # Cyclone deletes children with the participant
+            except Exception:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.destroy()
+
+
+def main_wrapper(build: Callable[[list[str]], Node], argv: list[str] | None = None) -> int:
+    """Console-script entry: build the node, spin until SIGINT/SIGTERM; bad arguments exit 2.
+
+    ``build(argv)`` constructs the node (declaring its parameters); any ParameterError,
+    RosArgsError or name error becomes one clear line on stderr and exit code 2.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    want_help = False
+    try:
+        want_help = any(a in ("-h", "--help") for a in ros_args.parse(argv).user_args)
+        if want_help:
+            argv = [a for a in argv if a not in ("-h", "--help")]
+        node = build(argv)
+        node.check_parameters()
+    except (ParameterError, ros_args.RosArgsError, names.NameError_, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if want_help:
+        print(f"usage: {node.name} [--ros-args [-r from:=to] [-p name:=value] [--params-file FILE]]\n")
+        print((type(node).__doc__ or "").strip() + "\n")
+        print("parameters:\n" + node.parameters.table())
+        node.destroy()
+        return 0
+    try:
+        node.spin()
+    finally:
+        node.destroy()
+    return 0

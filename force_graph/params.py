@@ -1,0 +1,111 @@
+"""Declared parameters: type, default, unit, range; refused at start when wrong.
+
+Every node declares each parameter once (name, default, unit, range,
+description). Overrides come from ``-p`` and ``--params-file``; a value of the
+wrong type or out of range raises ``ParameterError`` naming the parameter, and an
+override that no declaration claims is reported as unknown.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+
+class ParameterError(ValueError):
+    """A parameter value that cannot be accepted."""
+
+
+_TYPES = {bool: "bool", int: "int", float: "float", str: "str", list: "list"}
+
+
+@dataclass
+class ParameterDecl:
+    name: str
+    default: Any
+    unit: str = ""
+    description: str = ""
+    range: tuple[float, float] | None = None
+    choices: Sequence[Any] | None = None
+    type: type | None = None
+    length: int | None = None  # required list length, if any
+
+    def __post_init__(self):
+        if self.type is None:
+            self.type = type(self.default)
+        if self.type not in _TYPES:
+            raise TypeError(f"parameter '{self.name}': unsupported type {self.type}")
+        self.default = self.check(self.default)
+
+    def check(self, value: Any) -> Any:
+        """Validated (and int->float widened) value, or ParameterError."""
+        name = self.name
+        if self.type is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if self.type is list and isinstance(value, tuple):
+            value = list(value)
+        if not isinstance(value, self.type) or (self.type is int and isinstance(value, bool)):
+            raise ParameterError(f"parameter '{name}': expected {_TYPES[self.type]}, got "
+                                 f"{type(value).__name__} {value!r}")
+        if self.type is float and not math.isfinite(value):
+            raise ParameterError(f"parameter '{name}': {value} is not finite")
+        if self.type is list:
+            for item in value:
+                if isinstance(item, float) and not math.isfinite(item):
+                    raise ParameterError(f"parameter '{name}': element {item} is not finite")
+            if self.length is not None and len(value) != self.length:
+                raise ParameterError(f"parameter '{name}': expected {self.length} elements, got {len(value)}")
+        if self.range is not None:
+            lo, hi = self.range
+            items = value if self.type is list else [value]
+            for item in items:
+                if not isinstance(item, (int, float)) or not lo <= item <= hi:
+                    raise ParameterError(f"parameter '{name}': {item!r} outside [{lo}, {hi}]"
+                                         + (f" {self.unit}" if self.unit else ""))
+        if self.choices is not None and value not in self.choices:
+            raise ParameterError(f"parameter '{name}': {value!r} not one of {list(self.choices)}")
+        return value
+
+
+@dataclass
+class Parameters:
+    """The parameters of one node: declarations plus the overrides given at start."""
+
+    overrides: dict[str, Any] = field(default_factory=dict)
+    decls: dict[str, ParameterDecl] = field(default_factory=dict)
+    values: dict[str, Any] = field(default_factory=dict)
+
+    def declare(self, name: str, default: Any, **kw) -> Any:
+        if name in self.decls:
+            raise ParameterError(f"parameter '{name}' declared twice")
+        decl = ParameterDecl(name, default, **kw)
+        self.decls[name] = decl
+        value = decl.check(self.overrides[name]) if name in self.overrides else decl.default
+        self.values[name] = value
+        return value
+
+    def get(self, name: str) -> Any:
+        try:
+            return self.values[name]
+        except KeyError:
+            raise ParameterError(f"parameter '{name}' is not declared") from None
+
+    def set(self, name: str, value: Any) -> Any:
+        decl = self.decls.get(name)
+        if decl is None:
+            raise ParameterError(f"parameter '{name}' is not declared")
+        self.values[name] = decl.check(value)
+        return self.values[name]
+
+    def undeclared_overrides(self, builtin: Sequence[str] = ()) -> list[str]:
+        return sorted(k for k in self.overrides if k not in self.decls and k not in builtin)
+
+    def table(self) -> str:
+        """Markdown table of the declarations (for docs)."""
+        rows = ["| parameter | type | default | unit | range | description |", "|---|---|---|---|---|---|"]
+        for d in self.decls.values():
+            rng = f"[{d.range[0]}, {d.range[1]}]" if d.range else (
+                ", ".join(map(str, d.choices)) if d.choices else "")
+            rows.append(f"| `{d.name}` | {_TYPES[d.type]} | `{d.default!r}` | {d.unit} | {rng} | {d.description} |")
+        return "\n".join(rows)

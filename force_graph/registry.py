@@ -1,0 +1,14 @@
+"""Every executable the package installs: name -> "module:function".
+
+Read by setup.py (console scripts into lib/force_graph for ``ros2 run``) and by
+``fgraph run NODE``. Keep this file free of imports.
+"""
+
+NODES = {
+    "wrench_talker": "force_graph.examples.wrench_talker:main",
+    "wrench_listener": "force_graph.examples.wrench_listener:main",
+}
+
+TOOLS = {
+    "fgraph": "force_graph.cli:main",
+}

@@ -1,0 +1,32 @@
+"""Shared fixtures: a test-unique DDS domain id, the project's loopback DDS configuration."""
+
+import itertools
+import os
+
+import pytest
+
+from force_graph import dds_config
+
+dds_config.ensure_config()  # every test and child process uses the loopback-only configuration
+
+# Domain ids 1..200, starting at a pid-dependent offset so two concurrent runs rarely collide.
+_ids = itertools.count((os.getpid() % 97) * 2)
+
+
+@pytest.fixture
+def domain_id(monkeypatch):
+    value = 1 + next(_ids) % 200
+    monkeypatch.setenv(dds_config.ENV_DOMAIN, str(value))
+    return value
+
+
+@pytest.fixture
+def graph(domain_id):
+    from force_graph.launch import Graph
+    lines = []
+    g = Graph(domain_id, log=lambda name, line: lines.append(f"[{name}] {line}"))
+    g.lines = lines
+    try:
+        yield g
+    finally:
+        g.stop_all()

@@ -1,0 +1,123 @@
+"""Unit tests of the runtime pieces that need no second process: names, args, params, QoS, timers."""
+
+import math
+import threading
+import time
+
+import pytest
+
+from force_graph import names, params, qos, ros_args
+from force_graph.clock import SimClock, Timer
+
+
+def test_name_resolution_and_dds_mapping():
+    assert names.resolve("joint_states", "/") == "/joint_states"
+    assert names.resolve("cmd", "/arm") == "/arm/cmd"
+    assert names.resolve("/abs", "/arm") == "/abs"
+    assert names.resolve("~/tare", "/ft", "driver") == "/ft/driver/tare"
+    assert names.to_dds_topic("/a/b") == "rt/a/b"
+    assert names.from_dds_topic("rt/a/b") == "/a/b"
+    assert names.from_dds_topic("ros_discovery_info") is None
+    for bad in ("", "/a//b", "/1abc", "/a b"):
+        with pytest.raises(names.NameError_):
+            names.resolve(bad)
+
+
+def test_ros_args_parsing(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("talker:\n  ros__parameters:\n    rate: 5.0\n    nested: {gain: 2}\n"
+                 "/**:\n  ros__parameters:\n    use_sim_time: true\n")
+    a = ros_args.parse(["user1", "--ros-args", "-r", "/x:=/y", "-r", "talker:/p:=/q", "-r", "__node:=t2",
+                        "-p", "rate:=20", "-p", "name:=hello", "-p", "list:=[1.0, 2.0]", "--params-file", str(f),
+                        "--log-level", "debug", "--", "user2"])
+    assert a.user_args == ["user1", "user2"]
+    assert a.params == {"rate": 20, "name": "hello", "list": [1.0, 2.0]}
+    assert a.topic_remaps("talker") == [("/x", "/y"), ("/p", "/q")]
+    assert a.topic_remaps("other") == [("/x", "/y")]
+    assert a.node_name_override("talker") == "t2"
+    assert a.log_level == "DEBUG"
+    loaded = ros_args.load_params_file(f, "talker")
+    assert loaded == {"use_sim_time": True, "rate": 5.0, "nested.gain": 2}
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["--ros-args", "-p"], "needs a value"),
+    (["--ros-args", "-p", "novalue"], "name:=value"),
+    (["--ros-args", "--bogus"], "unknown ROS argument"),
+    (["--ros-args", "--params-file", "/no/such.yaml"], "no such file"),
+])
+def test_ros_args_errors(argv, match):
+    with pytest.raises(ros_args.RosArgsError, match=match):
+        ros_args.parse(argv)
+
+
+@pytest.mark.parametrize("text,match", [
+    ("talker: [unclosed", "not valid YAML"),
+    ("- a\n- b\n", "top level"),
+    ("talker:\n  rate: 5\n", "ros__parameters"),
+])
+def test_params_file_errors(tmp_path, text, match):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    with pytest.raises(ros_args.RosArgsError, match=match):
+        ros_args.load_params_file(f, "talker")
+
+
+def test_parameter_declaration_checks():
+    p = params.Parameters(overrides={"rate": 500, "gain": "high", "limits": [1.0, 2.0]})
+    assert p.declare("rate", 1000.0, unit="Hz", range=(1.0, 5000.0)) == 500.0  # int widened to float
+    with pytest.raises(params.ParameterError, match="'gain': expected float"):
+        p.declare("gain", 1.0)
+    with pytest.raises(params.ParameterError, match="'limits': expected 3 elements"):
+        p.declare("limits", [0.0, 0.0, 0.0], length=3)
+    with pytest.raises(params.ParameterError, match="'mode'.*not one of"):
+        params.Parameters(overrides={"mode": "fast"}).declare("mode", "realtime", choices=("realtime", "lockstep"))
+    with pytest.raises(params.ParameterError, match="outside"):
+        params.Parameters(overrides={"k": 9.0}).declare("k", 1.0, range=(0.0, 5.0), unit="N/m")
+    with pytest.raises(params.ParameterError, match="not finite"):
+        params.Parameters(overrides={"k": math.nan}).declare("k", 1.0)
+    q = params.Parameters(overrides={"typo": 1})
+    q.declare("rate", 1.0)
+    assert q.undeclared_overrides() == ["typo"]
+    assert "| `rate` | float |" in q.table()
+
+
+def test_qos_profiles_map_to_rmw_semantics():
+    from cyclonedds.core import Policy
+    dq = qos.SENSOR_DATA.to_dds("RIHS01_abc")
+    assert Policy.Reliability.BestEffort in dq
+    assert Policy.History.KeepLast(5) in dq
+    assert Policy.DataRepresentation(use_cdrv0_representation=True) in dq
+    assert Policy.Userdata(b"typehash=RIHS01_abc;") in dq
+    rq = qos.DEFAULT.to_dds()
+    assert Policy.History.KeepLast(10) in rq and Policy.Durability.Volatile in rq
+    wd = qos.watchdog(qos.SENSOR_DATA, 0.002, 3)
+    assert Policy.Deadline(6_000_000) in wd.to_dds()
+    assert qos.ROSOUT.to_rosbag2()["durability"] == "transient_local"
+    assert qos.DEFAULT.to_rosbag2()["deadline"] == {"sec": 2147483647, "nsec": 4294967295}
+    with pytest.raises(ValueError, match="reliability"):
+        qos.QosProfile(reliability="sometimes")
+
+
+def test_timer_deadlines_are_absolute_and_overruns_counted():
+    clock = SimClock()
+    calls = []
+    clock.set_ns(1_000_000_000)
+    tm = Timer(0.010, lambda: calls.append(clock.now_ns()), clock)
+    for step in range(1, 6):       # advance sim time exactly one period at a time
+        clock.set_ns(1_000_000_000 + step * 10_000_000)
+        assert tm.due()
+        tm.fire()
+        assert not tm.due()
+    assert len(calls) == 5 and tm.stats.overruns == 0
+    clock.set_ns(clock.now_ns() + 35_000_000)  # the 1.06 s tick runs 2.5 periods late
+    tm.fire()
+    assert tm.stats.overruns == 2              # ticks 1.07 s and 1.08 s skipped and counted
+    assert tm._next == 1_000_000_000 + 9 * 10_000_000  # still on the original grid
+
+
+def test_sim_clock_wait_until():
+    clock = SimClock()
+    threading.Timer(0.05, lambda: clock.set_ns(5)).start()
+    assert clock.wait_until(5, timeout=2.0)
+    assert not clock.wait_until(10, timeout=0.01)
