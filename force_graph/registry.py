@@ -5,6 +5,9 @@ Read by setup.py (console scripts into lib/force_graph for ``ros2 run``) and by
 """
 
 NODES = {
+    "sim_plant": "sim_plant.node:main",
+    "force_sensor_driver": "force_sensor_driver.node:main",
+    "torque_servo": "torque_servo.node:main",
     "wrench_talker": "force_graph.examples.wrench_talker:main",
     "wrench_listener": "force_graph.examples.wrench_listener:main",
 }

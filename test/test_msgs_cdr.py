@@ -6,7 +6,7 @@ import random
 import numpy as np
 import pytest
 
-from force_graph import convert, msgs
+from force_graph import cdr, convert, msgs
 
 ALL_TYPES = sorted(set(msgs.project_types()) | set(msgs.STANDARD_TYPES))
 _NP = convert._NP
@@ -75,6 +75,9 @@ def test_bytes_equal_rosbags(type_name, shape):
         assert _same(back, ours)
         again = convert.from_rosbags(store.deserialize_cdr(our_bytes[: len(ref_bytes)], type_name), type_name)
         assert _same(again, ours)
+        # the generated fast codec the nodes use: same bytes, same values
+        assert cdr.serialize(ours) == ref_bytes
+        assert _same(cdr.deserialize(type(ours), ref_bytes), ours)
 
 
 @pytest.mark.parametrize("type_name", ALL_TYPES)
@@ -116,3 +119,20 @@ def test_dict_round_trip_and_errors():
         convert.from_dict(W, {"wrench": {"force": {"x": "abc"}}})
     with pytest.raises(convert.MessageValueError, match="expected 8 elements"):
         convert.from_dict("force_graph_msgs/msg/StrainGauges", {"gauges": [1, 2, 3]})
+
+
+def test_fast_codec_accepts_numpy_and_rejects_bad_lengths():
+    J = msgs.get("sensor_msgs/msg/JointState")
+    a = J(name=["j1", "j2"], position=np.array([0.1, 0.2]), velocity=[0.0, 0.0], effort=[])
+    b = J(name=["j1", "j2"], position=[0.1, 0.2], velocity=[0.0, 0.0], effort=[])
+    assert cdr.serialize(a) == cdr.serialize(b) == b.serialize()[: len(cdr.serialize(b))]
+    g = msgs.get("force_graph_msgs/msg/StrainGauges")(gauges=[1, 2, 3])
+    with pytest.raises(cdr.CdrError, match="expected 8 elements, got 3"):
+        cdr.serialize(g)
+
+
+@pytest.mark.parametrize("payload", [b"", b"\x00\x00\x00\x00", b"\x00\x01\x00\x00" + b"\xff" * 12,
+                                     b"\x00\x01\x00\x00" + b"\x01\x00"])
+def test_fast_codec_rejects_malformed_payloads(payload):
+    with pytest.raises(cdr.CdrError):
+        cdr.deserialize(msgs.get("sensor_msgs/msg/JointState"), payload)

@@ -1,0 +1,162 @@
+"""One-way DDS latency between two force_graph node processes, beside Cyclone's ddsperf.
+
+    .venv/bin/python bench/dds_latency.py [--seconds 10] [--rate 1000]
+
+A publisher process sends ``geometry_msgs/WrenchStamped`` at ``--rate`` Hz, stamping
+each message with the wall clock just before ``publish``; a subscriber process
+(listener-thread delivery) records ``receive time - stamp`` (one clock, one machine)
+and the sequence number carried in ``wrench.force.x`` for loss. In the same run,
+Cyclone's C tool ``ddsperf`` (Debian package cyclonedds-tools) measures ping-pong
+round trips at the same rate; half its round trip is the C one-way baseline. Both
+use the project's loopback-only DDS configuration. Prints one table; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from force_graph import dds_config  # noqa: E402
+
+TOPIC = "/bench/latency"
+TYPE = "geometry_msgs/msg/WrenchStamped"
+
+
+def role_pub(domain: int, rate: float, seconds: float) -> None:
+    from force_graph import qos
+    from force_graph.clock import ns_to_stamp
+    from force_graph.node import Node
+    node = Node("latency_pub", domain_id=domain)
+    pub = node.create_publisher(TYPE, TOPIC, qos.DEFAULT)
+    node.spin(until=lambda: pub.matched_count > 0, timeout=20)
+    msg = pub.msg_type()
+    seq = [0]
+
+    def tick():
+        msg.wrench.force.x = float(seq[0])
+        ns_to_stamp(time.time_ns(), msg.header.stamp)
+        pub.publish(msg)
+        seq[0] += 1
+    tm = node.create_timer(1.0 / rate, tick)
+    node.spin(until=lambda: seq[0] >= int(rate * seconds))
+    print(json.dumps({"sent": seq[0], "timer": tm.stats.summary()}), flush=True)
+    # keep the writer alive until the last samples are acknowledged
+    try:
+        pub.writer.wait_for_acks(2_000_000_000)
+    except Exception:
+        pass
+    node.destroy()
+
+
+def role_sub(domain: int, expected: int, seconds: float) -> None:
+    from force_graph import qos
+    from force_graph.clock import stamp_to_ns
+    from force_graph.node import Node
+    node = Node("latency_sub", domain_id=domain)
+    lat, seqs = [], []
+
+    def on_msg(msg):
+        lat.append(time.time_ns() - stamp_to_ns(msg.header.stamp))
+        seqs.append(int(msg.wrench.force.x))
+    node.create_subscription(TYPE, TOPIC, on_msg, qos.DEFAULT, inline=True)
+    node.spin(until=lambda: len(seqs) >= expected, timeout=seconds + 30)
+    print(json.dumps({"lat_ns": lat, "seqs": seqs}), flush=True)
+    node.destroy()
+
+
+def run_ours(domain: int, rate: float, seconds: float) -> dict:
+    env = dds_config.child_env(domain)
+    me = [sys.executable, __file__]
+    expected = int(rate * seconds)
+    sub = subprocess.Popen(me + ["--role", "sub", "--domain", str(domain), "--expected", str(expected),
+                                 "--seconds", str(seconds)], env=env, stdout=subprocess.PIPE, text=True)
+    pub = subprocess.Popen(me + ["--role", "pub", "--domain", str(domain), "--rate", str(rate),
+                                 "--seconds", str(seconds)], env=env, stdout=subprocess.PIPE, text=True)
+    pub_out, _ = pub.communicate(timeout=seconds + 60)
+    sub_out, _ = sub.communicate(timeout=seconds + 60)
+    p = json.loads(pub_out.strip().splitlines()[-1])
+    s = json.loads(sub_out.strip().splitlines()[-1])
+    lat = np.array(s["lat_ns"]) / 1e3
+    received = len(set(s["seqs"]))
+    return {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)), "max": float(lat.max()),
+            "sent": p["sent"], "received": received, "lost": p["sent"] - received,
+            "in_order": s["seqs"] == sorted(s["seqs"]), "timer": p["timer"]}
+
+
+_LINE = re.compile(r"50% ([\d.]+)us 90% ([\d.]+)us 99% ([\d.]+)us max ([\d.]+)us cnt (\d+)")
+
+
+def run_ddsperf(domain: int, rate: float, seconds: float) -> dict | None:
+    exe = shutil.which("ddsperf")
+    if exe is None:
+        return None
+    env = dds_config.child_env(domain)
+    secs = str(int(seconds))
+    pong = subprocess.Popen([exe, "-i", str(domain), "-D", str(int(seconds) + 3), "pong"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = subprocess.run([exe, "-i", str(domain), "-D", secs, "-Qminmatch:1", "-Qinitwait:10", "ping",
+                              f"{int(rate)}Hz", "size", "96"], env=env, capture_output=True, text=True,
+                             timeout=seconds + 30).stdout
+    finally:
+        pong.terminate()
+        pong.wait(10)
+    rows = [tuple(map(float, m.groups())) for m in _LINE.finditer(out)]
+    if not rows:
+        return None
+    # ddsperf prints per-second percentiles; weight each second by its count
+    cnt = np.array([r[4] for r in rows])
+    p50 = float(np.average([r[0] for r in rows], weights=cnt))
+    p99 = float(np.average([r[2] for r in rows], weights=cnt))
+    mx = float(max(r[3] for r in rows))
+    return {"rt_p50": p50, "rt_p99": p99, "rt_max": mx, "p50": p50 / 2, "p99": p99 / 2, "max": mx / 2,
+            "roundtrips": int(cnt.sum())}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--role", choices=["pub", "sub"])
+    ap.add_argument("--domain", type=int, default=int(os.environ.get("FG_BENCH_DOMAIN", "181")))
+    ap.add_argument("--rate", type=float, default=1000.0)
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--expected", type=int, default=0)
+    args = ap.parse_args()
+    dds_config.ensure_config()
+    if args.role == "pub":
+        return role_pub(args.domain, args.rate, args.seconds)
+    if args.role == "sub":
+        return role_sub(args.domain, args.expected, args.seconds)
+
+    c = run_ddsperf(args.domain, args.rate, args.seconds)
+    ours = run_ours(args.domain + 1, args.rate, args.seconds)
+    print(f"one-way latency, {TYPE} at {args.rate:.0f} Hz for {args.seconds:.0f} s, loopback "
+          f"(command: {' '.join(sys.argv)})")
+    print(f"| path | p50 [us] | p99 [us] | max [us] | samples | lost |")
+    print(f"|---|---|---|---|---|---|")
+    print(f"| force_graph Python node -> node | {ours['p50']:.1f} | {ours['p99']:.1f} | {ours['max']:.1f} | "
+          f"{ours['received']} | {ours['lost']} |")
+    if c:
+        print(f"| ddsperf C ping-pong / 2 | {c['p50']:.1f} | {c['p99']:.1f} | {c['max']:.1f} | "
+              f"{c['roundtrips']} | - |")
+        print(f"\nratios: p50 {ours['p50'] / c['p50']:.1f}x (target <= 3x), p99 {ours['p99'] / c['p99']:.1f}x "
+              f"(target <= 5x); loss {ours['lost']} (target 0); in order: {ours['in_order']}")
+    else:
+        print("\nddsperf not found (apt-get install cyclonedds-tools) - no C baseline")
+    t = ours["timer"]
+    print(f"publisher timer: fired {t['fired']}, overruns {t['overruns']}, jitter p50 {t['jitter_p50_s'] * 1e6:.0f} us "
+          f"p99 {t['jitter_p99_s'] * 1e6:.0f} us")
+
+
+if __name__ == "__main__":
+    main()
