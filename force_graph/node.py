@@ -82,7 +82,7 @@ class Subscription:
     """A DDS reader on a ROS topic; the callback gets the message (or ``(bytes, info)`` if raw)."""
 
     def __init__(self, node: "Node", msg_type, topic: str, callback: Callable, profile: qos_mod.QosProfile,
-                 raw: bool = False, inline: bool = False):
+                 raw: bool = False, inline: bool = False, on_deadline_missed: Callable[[int], None] | None = None):
         self.node = node
         self.msg_type = _msg_class(msg_type)
         self.ros_type = msgs.ros_type_of(self.msg_type)
@@ -93,8 +93,11 @@ class Subscription:
         self.inline = inline
         self.received = 0
         self.malformed = 0
+        self.deadline_missed = 0
+        self.on_deadline_missed = on_deadline_missed
         self._topic = node._dds_topic(self.msg_type, self.topic_name)
-        self._listener = Listener(on_data_available=self._on_data)
+        self._listener = Listener(on_data_available=self._on_data,
+                                  on_requested_deadline_missed=self._on_deadline)
         self.reader = DataReader(node.participant, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)),
                                  listener=self._listener)
 
@@ -108,6 +111,13 @@ class Subscription:
         for data, info in samples:
             if info.valid_data:
                 self.deliver(data, info)
+
+    def _on_deadline(self, reader, status) -> None:  # Cyclone's listener thread
+        """QoS deadline watchdog: no sample within the profile's ``deadline`` (see ``qos.watchdog``)."""
+        self.deadline_missed = int(status.total_count)
+        self.node.diagnostics.count(f"deadline_missed{self.topic_name}")
+        if self.on_deadline_missed is not None:
+            self.node._enqueue(self.on_deadline_missed, self.deadline_missed)
 
     def deliver(self, data: bytes, info) -> None:
         """Hand one serialised sample to the callback (malformed CDR is counted and dropped)."""
@@ -211,8 +221,11 @@ class Node:
 
     def create_subscription(self, msg_type, topic: str, callback: Callable,
                             qos: qos_mod.QosProfile = qos_mod.DEFAULT, *, raw: bool = False,
-                            inline: bool = False) -> Subscription:
-        sub = Subscription(self, msg_type, topic, callback, qos, raw=raw, inline=inline)
+                            inline: bool = False,
+                            on_deadline_missed: Callable[[int], None] | None = None) -> Subscription:
+        """Subscribe; ``on_deadline_missed(total_count)`` runs when a ``qos.watchdog`` deadline passes."""
+        sub = Subscription(self, msg_type, topic, callback, qos, raw=raw, inline=inline,
+                           on_deadline_missed=on_deadline_missed)
         self.subscriptions.append(sub)
         self._announce()
         return sub

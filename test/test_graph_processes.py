@@ -107,3 +107,44 @@ def test_malformed_cdr_is_counted_not_fatal(domain_id):
         assert sub.malformed == 1
         assert victim.diagnostics.counters["malformed_cdr/joint_states"] == 1
         assert victim.ok
+
+
+def test_deadline_watchdog_fires_when_publisher_stops(domain_id):
+    with Node("watched", domain_id=domain_id, install_signal_handlers=False) as me, \
+            Node("source", domain_id=domain_id, install_signal_handlers=False) as src:
+        missed = []
+        profile = qos.watchdog(qos.DEFAULT, period_s=0.01, misses=3)   # 30 ms deadline
+        got = []
+        me.create_subscription("std_msgs/msg/Empty", "/heartbeat", got.append, profile,
+                               on_deadline_missed=missed.append)
+        pub = src.create_publisher("std_msgs/msg/Empty", "/heartbeat", profile)
+        tm = src.create_timer(0.01, lambda: pub.publish(pub.msg_type()))
+        assert _wait(me, lambda: pub.matched_count >= 1, 10)
+        for _ in range(30):          # 0.3 s of heartbeats: no deadline miss while they flow
+            src.spin_once(0.02)
+            me.spin_once(0.0)
+        assert len(got) > 10
+        before = len(missed)
+        tm.cancel()                   # the publisher goes silent
+        assert _wait(me, lambda: len(missed) > before, 5)
+        assert me.diagnostics.counters["deadline_missed/heartbeat"] >= 1
+
+
+def test_sim_time_timers_follow_clock(domain_id):
+    with Node("sim_timer", domain_id=domain_id, install_signal_handlers=False,
+              parameter_overrides={"use_sim_time": True}) as me, \
+            Node("clock_src", domain_id=domain_id, install_signal_handlers=False) as src:
+        ticks = []
+        me.create_timer(0.010, lambda: ticks.append(me.now_ns()))
+        pub = src.create_publisher("rosgraph_msgs/msg/Clock", "/clock", qos.CLOCK)
+        assert _wait(me, lambda: pub.matched_count >= 1, 10)
+        from force_graph.clock import ns_to_stamp
+        for k in range(0, 101):       # 1.000 s of sim time in 1 ms steps, as fast as possible
+            msg = pub.msg_type()
+            ns_to_stamp(5_000_000_000 + k * 1_000_000, msg.clock)
+            pub.publish(msg)
+            me.spin(until=lambda: me.now_ns() >= 5_000_000_000 + k * 1_000_000, timeout=2)
+            me.spin_once(0.0)
+        assert me.clock.sim and me.now_ns() == 5_100_000_000
+        # timer created at sim time 0 starts on the first clock message (5.000 s): ticks at 5.01 ... 5.10
+        assert [t // 1_000_000 for t in ticks] == list(range(5010, 5101, 10))
