@@ -55,10 +55,8 @@ class GraphObserver:
         self._own = self.participant.guid
 
     def close(self) -> None:
-        try:
-            self.participant._delete()
-        except Exception:
-            pass
+        from .node import delete_participant
+        delete_participant(self.participant, [self._pub, self._sub, self._part, self._info])
 
     def __enter__(self):
         return self

@@ -369,17 +369,30 @@ class Node:
         for sub in self.subscriptions:
             sub.callback = lambda *a: None
         self.logger.detach()
+        children = [s.reader for s in self.subscriptions] + [p.writer for p in self.publishers]
+        children += list(self._topics.values()) + [self._discovery_writer]
         with self._exec_lock:
-            try:
-                self.participant._delete()  # Cyclone deletes children with the participant
-            except Exception:
-                pass
+            delete_participant(self.participant, children)
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.destroy()
+
+
+def delete_participant(participant, children=()) -> None:
+    """Delete a participant now (Cyclone deletes its children with it) and forget the children's
+    handles, so their Python finalisers never act on a handle Cyclone may have reused."""
+    registry_ = participant._entities
+    for child in children:
+        ref = getattr(child, "_ref", None)
+        if ref is not None and registry_.get(ref) is child:
+            del registry_[ref]
+    ref = participant._ref
+    if registry_.get(ref) is participant:
+        del registry_[ref]
+        participant._delete(ref)
 
 
 def main_wrapper(build: Callable[[list[str]], Node], argv: list[str] | None = None) -> int:
