@@ -1,0 +1,188 @@
+"""Per-joint torque servo law (Pfeffer, Khatib & Hake 1989 Sec. IV, Fig 8 loop).
+
+Called once per control period. Block summary (Drake-style):
+
+- inputs: desired link torques gamma_d [N.m], measured link torques gamma_3 [N.m]
+  (sensor volts / g_s, eq 18), per-joint ``constrained`` flags (JointTorqueCommand),
+  optional motor velocities [rad/s] for friction compensation;
+- output: amplifier commands U [V] (eq 17), saturated to +-u_max;
+- state: one free and one constrained compensator per joint (eq 23 or a redesign),
+  the active selection, and a FIFO of whole-period computation delay.
+
+Per joint:  U = sat( U_ff + U_fc + C(z)[g_s gamma_d, g_s gamma_3] ),
+  U_ff = feedforward_gain * gamma_d / (N k_m g_a)          (static inverse of eqs 17, 19)
+  U_fc = friction_comp_nm / (k_m g_a) * d                  (optional Coulomb compensation)
+  d = tanh(e / band) at rest, sign(motor velocity) when moving (blended below the velocity band)
+where C is applied in the torque feedback path (``reference_path``) with anti-windup against
+the total saturated command.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from torque_servo.actuator_model import ActuatorParams
+from torque_servo.compensator import REFERENCE_PATHS, CompensatorCoeffs, DiscreteCompensator
+from torque_servo.design import PAPER_EQ23_CONSTRAINED, PAPER_EQ23_FREE
+
+
+@dataclass(frozen=True)
+class ServoConfig:
+    """Configuration of ``TorqueServoLaw``; per-joint fields accept one value or a tuple per joint."""
+
+    rate_hz: float = 500.0
+    """Control rate [Hz]; the paper's T = 2 ms. Compensators must be designed for this rate."""
+    params: ActuatorParams | tuple[ActuatorParams, ...] = ActuatorParams()
+    """Actuator-transmission parameters (Table II) per joint; used for g_s, feed-forward, friction comp."""
+    free: CompensatorCoeffs | tuple[CompensatorCoeffs, ...] = PAPER_EQ23_FREE
+    """Compensator for a free link (eq 23 H(z), k = 5)."""
+    constrained: CompensatorCoeffs | tuple[CompensatorCoeffs, ...] = PAPER_EQ23_CONSTRAINED
+    """Compensator for a constrained link (eq 23 H_c(z), k_c = 5)."""
+    reference_path: str = "error"
+    """"error": C(z)(r - y) (paper as printed); "feedback": C(z) on y only, S(1) r (2-DOF)."""
+    feedforward_gain: float = 0.0
+    """Fraction [-] of the static plant inverse gamma_d / (N k_m g_a) added to U (0 = paper)."""
+    u_max: float = 10.0
+    """Amplifier input saturation +-u_max [V] (assumed +-10 V DAC; 5 A at g_a = 0.5 A/V)."""
+    friction_comp_nm: float = 0.0
+    """Coulomb friction compensation, motor side [N.m]; 0 disables it."""
+    friction_comp_band: float = 0.05
+    """tanh smoothing band of the torque-error direction [N.m] (used at rest / without velocity)."""
+    friction_comp_velocity_band: float = 0.5
+    """Motor speed [rad/s] above which the motion direction alone sets the compensation sign."""
+    computation_delay_s: float = 0.0
+    """Sensor-read to command delay [s] (paper: 0.4 ms). Whole periods are applied here as a
+    FIFO; the fractional remainder is exposed as ``actuation_offset_s`` for the plant harness."""
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise ValueError(f"ServoConfig.rate_hz must be finite and > 0, got {self.rate_hz!r}")
+        if self.reference_path not in REFERENCE_PATHS:
+            raise ValueError(f"ServoConfig.reference_path must be one of {REFERENCE_PATHS}")
+        if not (np.isfinite(self.u_max) and self.u_max > 0):
+            raise ValueError(f"ServoConfig.u_max must be finite and > 0, got {self.u_max!r}")
+        for name in ("feedforward_gain", "friction_comp_nm", "computation_delay_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"ServoConfig.{name} must be finite and >= 0, got {v!r}")
+        for name in ("friction_comp_band", "friction_comp_velocity_band"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"ServoConfig.{name} must be finite and > 0, got {v!r}")
+
+    @property
+    def period_s(self) -> float:
+        """Control period T [s]."""
+        return 1.0 / self.rate_hz
+
+
+def _per_joint(value, n: int, name: str) -> tuple:
+    if isinstance(value, tuple):
+        if len(value) != n:
+            raise ValueError(f"ServoConfig.{name}: {len(value)} entries for {n} joints")
+        return value
+    return (value,) * n
+
+
+def validate_vector(x, n: int, name: str) -> np.ndarray:
+    """Return ``x`` as a float array of length n; ValueError on wrong length or non-finite entries."""
+    a = np.asarray(x, dtype=float)
+    if a.shape != (n,):
+        raise ValueError(f"{name}: expected {n} values, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: non-finite value at index {int(np.flatnonzero(~np.isfinite(a))[0])}")
+    return a
+
+
+class TorqueServoLaw:
+    """The joint-torque inner loop for ``n_joints`` joints; call once per period."""
+
+    def __init__(self, config: ServoConfig, n_joints: int) -> None:
+        if n_joints < 1:
+            raise ValueError(f"n_joints must be >= 1, got {n_joints}")
+        self.config = config
+        self.n = n_joints
+        self._params = _per_joint(config.params, n_joints, "params")
+        free = _per_joint(config.free, n_joints, "free")
+        cons = _per_joint(config.constrained, n_joints, "constrained")
+        self._comps = [
+            (DiscreteCompensator(f, config.reference_path), DiscreteCompensator(c, config.reference_path))
+            for f, c in zip(free, cons)
+        ]
+        self._g_s = np.array([p.g_s for p in self._params])
+        self._ff = np.array([1.0 / p.static_volts_to_torque for p in self._params])
+        self._v_per_nm = np.array([p.volts_per_motor_torque for p in self._params])
+        whole = int(np.floor(config.computation_delay_s * config.rate_hz + 1e-9))
+        self.delay_periods = whole
+        """Whole control periods of computation delay applied by this law [-]."""
+        self.actuation_offset_s = config.computation_delay_s - whole * config.period_s
+        """Fractional delay [s] the plant harness must apply (hold the previous command this long)."""
+        self.reset()
+
+    def reset(self) -> None:
+        """Clear compensator states, the delay FIFO and select the free compensators."""
+        for f, c in self._comps:
+            f.reset()
+            c.reset()
+        self._active = np.zeros(self.n, dtype=bool)
+        self._primed = False
+        self._last_u = np.zeros(self.n)
+        self._fifo = deque([np.zeros(self.n)] * self.delay_periods)
+        self.saturated = np.zeros(self.n, dtype=bool)
+
+    @property
+    def active_constrained(self) -> np.ndarray:
+        """Per joint, True if the constrained compensator is active [-]."""
+        return self._active.copy()
+
+    def __call__(
+        self,
+        tau_desired,
+        tau_measured,
+        constrained=None,
+        motor_velocity=None,
+    ) -> np.ndarray:
+        """One control period: return amplifier commands U [V], shape (n_joints,).
+
+        tau_desired, tau_measured: link torques [N.m]; constrained: bools (default all False);
+        motor_velocity: optional [rad/s], selects the friction compensation direction.
+        """
+        n = self.n
+        tau_d = validate_vector(tau_desired, n, "tau_desired")
+        tau_m = validate_vector(tau_measured, n, "tau_measured")
+        if constrained is None:
+            cons = np.zeros(n, dtype=bool)
+        else:
+            cons = np.asarray(constrained)
+            if cons.shape != (n,):
+                raise ValueError(f"constrained: expected {n} flags, got shape {cons.shape}")
+            cons = cons.astype(bool)
+        cfg = self.config
+        extra = cfg.feedforward_gain * self._ff * tau_d
+        if cfg.friction_comp_nm > 0:
+            direction = np.tanh((tau_d - tau_m) / cfg.friction_comp_band)  # breakaway toward the error
+            if motor_velocity is not None:
+                w = validate_vector(motor_velocity, n, "motor_velocity")
+                blend = np.clip(np.abs(w) / cfg.friction_comp_velocity_band, 0.0, 1.0)
+                direction = blend * np.sign(w) + (1.0 - blend) * direction  # moving: kinetic friction
+            extra = extra + cfg.friction_comp_nm * self._v_per_nm * direction
+        r_v, y_v = self._g_s * tau_d, self._g_s * tau_m
+        u = np.empty(n)
+        for j, (free, con) in enumerate(self._comps):
+            comp = con if cons[j] else free
+            if cons[j] != self._active[j]:
+                if self._primed:  # bumpless switch; the first call starts from reset state
+                    comp.preload(r_v[j], y_v[j], self._last_u[j] - extra[j])
+                self._active[j] = cons[j]
+            lo, hi = -cfg.u_max - extra[j], cfg.u_max - extra[j]
+            v = comp.step(r_v[j], y_v[j], min(lo, hi), max(lo, hi))
+            u[j] = float(np.clip(v + extra[j], -cfg.u_max, cfg.u_max))
+            self.saturated[j] = comp.saturated or abs(v + extra[j]) > cfg.u_max
+        self._last_u = u
+        self._primed = True
+        if self.delay_periods:
+            self._fifo.append(u)
+            return self._fifo.popleft().copy()
+        return u.copy()

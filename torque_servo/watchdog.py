@@ -1,0 +1,124 @@
+"""Watchdog of the torque servo (force_graph issue 6, item 3): stale inputs -> ramp to zero torque.
+
+Pure logic, driven by the node once per control period with the current time [s].
+
+- inputs: ``command_received(t)`` on each *valid* JointTorqueCommand, ``sensor_received(t)``
+  on each torque sensor sample, ``update(t)`` once per period;
+- output: ``WatchdogStatus`` with ``scale`` in [0, 1] that the node multiplies into what it
+  sends (the desired torque while the sensor is fresh, the amplifier command otherwise);
+- state: last command / sensor times, ramp start, state name.
+
+States: "waiting" (no command yet, scale 0), "ok" (scale 1), "ramping" (scale falls linearly
+from its value at the fault to 0 over ``ramp_time_s``), "stopped" (scale 0). Recovery: the
+first valid command after both inputs are fresh returns to "ok".
+
+Stated time: with updates every period T, the scale is exactly 0 no later than
+(command_timeout_periods + 1) T + ramp_time_s after the last valid command (sensor: one period
+after sensor_timeout_s, plus ramp_time_s).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WatchdogConfig:
+    """Watchdog timing."""
+
+    period_s: float = 0.002
+    """Control period T [s] (500 Hz default)."""
+    command_timeout_periods: float = 3.0
+    """A command older than this many periods is stale [-] (issue: 3 periods)."""
+    sensor_timeout_s: float = 0.006
+    """A torque sensor sample older than this is stale [s]."""
+    ramp_time_s: float = 0.05
+    """Time to ramp from full to zero torque once stale [s]."""
+
+    def __post_init__(self) -> None:
+        for name in ("period_s", "command_timeout_periods", "sensor_timeout_s", "ramp_time_s"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"WatchdogConfig.{name} must be finite and > 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class WatchdogStatus:
+    """Result of one ``update``."""
+
+    state: str
+    """"waiting", "ok", "ramping" or "stopped"."""
+    scale: float
+    """Factor in [0, 1] to apply to the outgoing torque / command [-]."""
+    reason: str
+    """"" when ok, else "no command", "command stale", "sensor stale" (comma-joined)."""
+    command_age_s: float
+    """Age of the last valid command [s] (inf if none)."""
+    sensor_age_s: float
+    """Age of the last sensor sample [s] (inf if none)."""
+
+    @property
+    def sensor_stale(self) -> bool:
+        """True if the fault includes a stale torque sensor (feedback must be dropped)."""
+        return "sensor stale" in self.reason
+
+
+class TorqueWatchdog:
+    """Staleness detector with a linear ramp to zero torque."""
+
+    def __init__(self, config: WatchdogConfig | None = None) -> None:
+        self.config = config or WatchdogConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all inputs; state "waiting"."""
+        self._t_cmd = -np.inf
+        self._t_sensor = -np.inf
+        self._state = "waiting"
+        self._ramp_t0 = 0.0
+        self._ramp_s0 = 0.0
+        self._scale = 0.0
+        self._fresh_cmd = False
+
+    @staticmethod
+    def _check_time(t: float) -> float:
+        if not np.isfinite(t):
+            raise ValueError(f"watchdog: time must be finite, got {t!r}")
+        return float(t)
+
+    def command_received(self, t: float) -> None:
+        """Record a valid command at time t [s] (invalid ones must not be reported)."""
+        self._t_cmd = self._check_time(t)
+        self._fresh_cmd = True
+
+    def sensor_received(self, t: float) -> None:
+        """Record a torque sensor sample at time t [s]."""
+        self._t_sensor = self._check_time(t)
+
+    def update(self, t: float) -> WatchdogStatus:
+        """Advance to time t [s] and return the status for this period."""
+        t = self._check_time(t)
+        c = self.config
+        cmd_age, sen_age = t - self._t_cmd, t - self._t_sensor
+        reasons = []
+        if not np.isfinite(self._t_cmd):
+            reasons.append("no command")
+        elif cmd_age > c.command_timeout_periods * c.period_s + 1e-12:
+            reasons.append("command stale")
+        if sen_age > c.sensor_timeout_s + 1e-12:
+            reasons.append("sensor stale")
+        if not reasons:
+            if self._state in ("ok",) or self._fresh_cmd:
+                self._state, self._scale = "ok", 1.0
+        elif self._state == "ok":
+            self._state, self._ramp_t0, self._ramp_s0 = "ramping", t, self._scale
+        if self._state == "ramping":
+            frac = (t - self._ramp_t0) / c.ramp_time_s
+            self._scale = 0.0 if frac >= 1.0 - 1e-9 else self._ramp_s0 * (1.0 - frac)
+            if self._scale == 0.0:
+                self._state = "stopped"
+        elif self._state in ("stopped", "waiting"):
+            self._scale = 0.0
+        self._fresh_cmd = False
+        return WatchdogStatus(self._state, self._scale, ", ".join(reasons), cmd_age, sen_age)
