@@ -1,0 +1,206 @@
+"""sim_plant node as a real process: lockstep protocol, bad commands, timeouts, realtime rate.
+
+A probe Node in the test process plays the controller: it answers each /joint_states of a
+lockstep plant with one ActuatorCommand stamped with that state's stamp.  Several plants
+run side by side in namespaces (their /clock remapped), so one start-up serves all checks.
+"""
+import math
+import subprocess
+
+import numpy as np
+
+from force_graph import qos
+from force_graph.clock import ns_to_stamp, stamp_to_ns
+from force_graph.launch import node_argv
+from force_graph.node import Node
+from sim_plant import Plant, PlantConfig
+
+PERIOD_NS = 2_000_000
+NAMES = [f"joint{i}" for i in range(1, 7)]
+N_GC, N_ANSWERS = 50, 110          # gravity-compensated periods, then zero / bad volts
+
+
+class Controller:
+    """Answers the lockstep plant in namespace ``ns`` with ``plan(k) -> (names, volts, stamp_offset)``
+    for the first ``n_answers`` states, then with ``tail`` (if given) for ever."""
+
+    def __init__(self, probe: Node, ns: str, plan, n_answers: int, tail=None):
+        self.plan, self.n_answers, self.answered, self.tail = plan, n_answers, 0, tail
+        self.states, self.clock = [], []
+        probe.create_subscription("sensor_msgs/msg/JointState", f"{ns}/joint_states", self.states.append)
+        probe.create_subscription("rosgraph_msgs/msg/Clock", f"{ns}/clock",
+                                  lambda m: self.clock.append(stamp_to_ns(m.clock)), qos.CLOCK.replace(depth=1000))
+        self.pub = probe.create_publisher("force_graph_msgs/msg/ActuatorCommand", f"{ns}/actuator_command")
+        self.raw, self.wrench = [], []
+        probe.create_subscription("force_graph_msgs/msg/TorqueSensorVoltages", f"{ns}/joint_torque_sensors/raw",
+                                  self.raw.append)
+        probe.create_subscription("geometry_msgs/msg/WrenchStamped", f"{ns}/sim/wrench", self.wrench.append)
+
+    def pump(self) -> bool:
+        """Answer every state not yet answered (once our writer is matched); True when done."""
+        limit = len(self.states) if self.tail else min(len(self.states), self.n_answers)
+        while self.answered < limit and self.pub.matched_count:
+            step = self.plan(self.answered) if self.answered < self.n_answers else self.tail
+            if step is not None:                       # None: stay silent (lockstep timeout)
+                names, volts, offset = step
+                cmd = self.pub.msg_type(name=list(names), voltage=[float(v) for v in volts],
+                                        sequence=self.answered)
+                ns_to_stamp(stamp_to_ns(self.states[self.answered].header.stamp) + offset, cmd.header.stamp)
+                self.pub.publish(cmd)
+            self.answered += 1
+        return len(self.states) >= self.n_answers + 1
+
+    def arrays(self, field: str) -> np.ndarray:
+        return np.array([getattr(s, field) for s in self.states[: self.n_answers + 1]])
+
+
+def _diagnostics(probe: Node) -> dict:
+    latest = {}
+    probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: latest.update(
+        {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
+    return latest
+
+
+def _start_plant(graph, ns: str, **params):
+    base = {"mode": "lockstep", "seed": 5, "diagnostics_period": 0.2}
+    return graph.start("sim_plant", namespace=ns, params={**base, **params},
+                       remaps={"/clock": f"{ns}/clock"}, label=ns)
+
+
+def test_lockstep_protocol_gravity_bad_commands_timeouts_and_repeatability(graph, domain_id):
+    plant = Plant(PlantConfig())
+    u_gc = plant.gravity_comp_voltage(plant.config.robot.q_home)    # from the pure Plant API
+    assert np.abs(u_gc).max() > 0.5
+    zero = np.zeros(6)
+
+    def reference(k):                   # gravity compensation, then zero volts
+        return (NAMES, u_gc, 0) if k < N_GC else (NAMES, zero, 0)
+
+    bad_cycle = [
+        (NAMES, [math.nan, 0, 0, 0, 0, 0], 0),          # NaN
+        (NAMES, [0, math.inf, 0, 0, 0, 0], 0),          # inf
+        (NAMES[:5], [1.0] * 5, 0),                      # wrong length
+        (NAMES[:5] + ["joint7"], [1.0] * 6, 0),         # unknown joint name
+        (["joint1"] * 6, [1.0] * 6, 0),                 # duplicate names
+        ([], [2.0] * 7, 0),                             # wrong length, no names
+    ]
+
+    def bad(k):                         # same start (names reversed), then only bad or missing commands
+        if k < N_GC:
+            return NAMES[::-1], u_gc[::-1], 0
+        j = k - N_GC
+        if j in (7, 30):
+            return None                                 # silent -> lockstep timeout
+        if j == 15:
+            return NAMES, [3.0] * 6, 1                  # stamp of no state -> ignored, then timeout
+        return bad_cycle[j % len(bad_cycle)]
+
+    n_bad = [sum(1 for j in range(N_ANSWERS - N_GC) if j not in (7, 15, 30) and j % 6 == i) for i in range(6)]
+
+    def rig(k):
+        return ["joint3"], [1.0], 0
+
+    with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        diag = _diagnostics(probe)
+        ctl = {"/a": Controller(probe, "/a", reference, N_ANSWERS),
+               "/b": Controller(probe, "/b", bad, N_ANSWERS, tail=(NAMES, zero, 0)),
+               "/c": Controller(probe, "/c", reference, N_ANSWERS),
+               "/d": Controller(probe, "/d", reference, 20),
+               "/r": Controller(probe, "/r", rig, 20)}
+        _start_plant(graph, "/a", lockstep_timeout=60.0)         # holds once the probe stops answering
+        _start_plant(graph, "/b", lockstep_timeout=0.5)          # answered for ever (tail): counters settle
+        _start_plant(graph, "/c", lockstep_timeout=60.0)
+        _start_plant(graph, "/d", lockstep_timeout=60.0, seed=6)
+        _start_plant(graph, "/r", robot="rig_free")
+        pump = lambda: all([c.pump() for c in ctl.values()])
+        probe.spin(until=pump, timeout=40)
+        graph.check_alive()
+        assert pump(), {k: len(c.states) for k, c in ctl.items()}
+        a, b, c, r = ctl["/a"], ctl["/b"], ctl["/c"], ctl["/r"]
+        # no answer, no step: /a holds t_N
+        probe.spin(until=lambda: pump() and False, timeout=0.4)
+        assert len(a.states) == N_ANSWERS + 1
+
+        want = lambda d: d.get("/a/sim_plant", {}).get("steps") == str(N_ANSWERS) and \
+            int(d.get("/b/sim_plant", {}).get("steps", 0)) > N_ANSWERS
+        probe.spin(until=lambda: pump() and want(diag), timeout=10)
+        assert want(diag), ({k: len(c.states) for k, c in ctl.items()}, diag)
+        db, da = dict(diag["/b/sim_plant"]), dict(diag["/a/sim_plant"])
+
+    # exactly one control period per answer: stamps t_k = k * period, /clock carries the same times
+    for ctrl in (a, b, c):
+        stamps = [stamp_to_ns(s.header.stamp) for s in ctrl.states]
+        assert stamps == [k * PERIOD_NS for k in range(len(stamps))]
+        assert ctrl.clock == sorted(ctrl.clock) and set(ctrl.clock) <= set(stamps)
+        assert len(ctrl.clock) >= 0.9 * len(stamps)                # best-effort topic
+    assert a.states[0].name == NAMES
+
+    # gravity-compensating volts hold the PUMA; zero volts let it fall
+    pos = a.arrays("position")
+    assert np.abs(pos[: N_GC + 1] - pos[0]).max() < 5e-5      # <= 1 encoder count (2e-5 rad at joint 6)
+    assert abs(pos[-1][1] - pos[0][1]) > 5e-3, pos[-1] - pos[0]
+    assert np.abs(a.arrays("effort")[0][1]) > 10.0                 # joint-2 sensor carries gravity
+
+    # torque sensor volts (V_s = g_s gamma, 159 mV/N m) and the true wrist wrench, same stamps
+    raw = {stamp_to_ns(m.header.stamp): m for m in a.raw}
+    for st in a.states[::10]:
+        m = raw[stamp_to_ns(st.header.stamp)]
+        assert m.name == NAMES
+        np.testing.assert_allclose(m.voltage, 0.159 * np.array(st.effort), rtol=1e-12, atol=1e-15)
+    w = a.wrench[0]
+    assert w.header.frame_id == "ft_sensor" and stamp_to_ns(w.header.stamp) == 0
+    f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+    assert abs(np.linalg.norm(f) - 0.57 * 9.81) < 1e-6                 # tool weight, Volpe & Khosla m_e
+
+    # bad, stale and missing commands move the robot exactly as zero volts do
+    for field in ("position", "velocity", "effort"):
+        assert np.array_equal(b.arrays(field), a.arrays(field)), field
+        assert np.array_equal(c.arrays(field), a.arrays(field)), field     # same seed, same commands
+    d_eff = ctl["/d"].arrays("effort")
+    assert not np.array_equal(d_eff, a.arrays("effort")[: len(d_eff)])    # another seed: other sensor noise
+    assert int(db["rejected_nonfinite"]) == n_bad[0] + n_bad[1]
+    assert int(db["rejected_length"]) == n_bad[2] + n_bad[5]
+    assert int(db["rejected_names"]) == n_bad[3] + n_bad[4]
+    assert int(db["rejected_stamp"]) == 1
+    assert int(db["lockstep_timeouts"]) == 3
+    for key in ("rejected_nonfinite", "rejected_length", "rejected_names", "rejected_stamp",
+                "lockstep_timeouts"):
+        assert da[key] == "0", key
+    assert float(da["real_time_factor"]) > 0 and float(da["sim_time"]) == N_ANSWERS * PERIOD_NS / 1e9
+
+    # the single-joint rig publishes one joint, and 1 V turns it
+    assert r.states[-1].name == ["joint3"] and len(r.states[-1].position) == 1
+    assert r.states[-1].position[0] > r.states[0].position[0] and r.states[-1].effort[0] != 0.0
+
+
+def test_realtime_publishes_clock_and_states_at_control_rate(graph, domain_id):
+    with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        diag = _diagnostics(probe)
+        states, clock = [], []
+        probe.create_subscription("sensor_msgs/msg/JointState", "/joint_states", states.append)
+        probe.create_subscription("rosgraph_msgs/msg/Clock", "/clock", lambda m: clock.append(stamp_to_ns(m.clock)),
+                                  qos.CLOCK.replace(depth=1000))
+        graph.start("sim_plant", params={"mode": "realtime", "diagnostics_period": 0.2})
+        probe.spin(until=lambda: len(states) > 50 and len(clock) > 50, timeout=20)
+        graph.check_alive()
+        n_states, n_clock = len(states), len(clock)
+        probe.spin(timeout=2.0)
+        got_states, got_clock = len(states) - n_states, len(clock) - n_clock
+        probe.spin(until=lambda: "/sim_plant" in diag, timeout=5)
+    assert abs(got_states - 1000) <= 50, got_states          # 500 Hz over 2 s, within 5 %
+    assert abs(got_clock - 1000) <= 50, got_clock
+    stamps = [stamp_to_ns(s.header.stamp) for s in states]
+    assert set(np.diff(stamps)) == {PERIOD_NS}                 # every period published, none skipped
+    d = diag["/sim_plant"]
+    assert 0.9 < float(d["real_time_factor"]) < 1.1, d
+    assert d["mode"] == "realtime"
+    assert int(d["stale_command_periods"]) == int(d["steps"]) > 0    # nobody commands: zero volts, counted
+
+
+def test_bad_parameters_refused(domain_id):
+    for ros, message in ((["-p", "mode:=fast"], "parameter 'mode'"),
+                         (["-p", "q0:=[0.1, 0.2]"], "q0 must have 6 elements"),
+                         (["-p", "use_sim_time:=true"], "clock master")):
+        proc = subprocess.run(node_argv("sim_plant") + ["--ros-args", *ros], capture_output=True, text=True,
+                              timeout=30)
+        assert proc.returncode == 2 and message in proc.stderr, proc.stderr
