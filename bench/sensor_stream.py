@@ -9,8 +9,17 @@ In-process figures (no middleware):
   3. a wall-clock paced run: sets produced and converted in real time at
      416 Hz (sleep to each set's stamp), achieved rate and wake-up jitter.
 
+Graph run (the ``force_sensor_driver`` node as its own process, over DDS):
+  4. a probe plays sim_plant (/joint_states and /sim/wrench at 500 Hz) and
+     consumes /ft_sensor/gauges and /ft_sensor/wrench: achieved set rate and
+     transfers/s at the consumer, inter-arrival jitter p50/p99 (|interval - T|),
+     wrench rate and age (arrival - acquisition stamp), and the node's CPU per
+     set: inside its timer callback (thread CPU: emulation, sgtoft(), two
+     publishes) and for the whole process (/proc, every thread, idle polling).
+
 Figures are printed, never asserted. Rerun:
     PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py [--sets N] [--realtime S]
+        [--graph S] [--domain ID]
 """
 
 from __future__ import annotations
@@ -97,11 +106,86 @@ def paced_run(seconds: float):
     return (rate, np.percentile(late, [50, 99]), np.percentile(dev, [50, 99]), wakes.size)
 
 
+GRAPH_CASES = (("paper 416 Hz, all", dict(preset="paper", decimation="all")),
+               ("paper 416 Hz, 300hz", dict(preset="paper", decimation="300hz")),
+               ("modern 1 kHz, all", dict(preset="modern", set_rate=1000.0, decimation="all")),
+               ("modern 2 kHz, all", dict(preset="modern", set_rate=2000.0, decimation="all")))
+
+
+def _proc_cpu_s(pid: int) -> float:
+    """utime + stime of a process, s (Linux /proc)."""
+    import os
+    fields = open(f"/proc/{pid}/stat").read().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def graph_run(seconds: float, domain_id: int, params: dict) -> dict:
+    """Run the node process for ``seconds`` of steady state; figures at the consumer."""
+    import os
+    from force_graph import dds_config, qos
+    from force_graph.clock import ns_to_stamp, stamp_to_ns
+    from force_graph.launch import Graph
+    from force_graph.models import puma560
+    from force_graph.models.wrist_frames import WristFrames
+    from force_graph.node import Node
+
+    os.environ[dds_config.ENV_DOMAIN] = str(domain_id)
+    wrist = WristFrames(puma560(with_motor_inertia=False))
+    q = np.array([0.0, -0.6, 0.9, 0.0, 0.5, 0.0])
+    r, _ = wrist.sensor_pose(q)
+    truth = tool_weight_wrench(r, gravity_world=wrist.gravity).tolist()
+    gauges, wrenches, diags = [], [], []
+    with Graph(domain_id, log=lambda name, line: None) as graph, \
+            Node("bench_probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        js = probe.create_publisher("sensor_msgs/msg/JointState", "/joint_states")
+        wp = probe.create_publisher("geometry_msgs/msg/WrenchStamped", "/sim/wrench")
+
+        def plant_tick():
+            js.publish(js.msg_type(name=list(wrist.joint_names), position=q.tolist()))
+            msg = wp.msg_type()
+            ns_to_stamp(time.time_ns(), msg.header.stamp)
+            msg.header.frame_id = "ft_sensor"
+            f, t = msg.wrench.force, msg.wrench.torque
+            f.x, f.y, f.z, t.x, t.y, t.z = truth
+            wp.publish(msg)
+        probe.create_timer(0.002, plant_tick)
+        for topic, store in (("/ft_sensor/gauges", gauges), ("/ft_sensor/wrench", wrenches)):
+            probe.create_subscription("force_graph_msgs/msg/StrainGauges" if "gauges" in topic else
+                                      "geometry_msgs/msg/WrenchStamped", topic,
+                                      lambda m, s=store: s.append((time.time_ns(), stamp_to_ns(m.header.stamp))),
+                                      qos.SENSOR_DATA, inline=True)
+        probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", diags.append)
+        proc = graph.start("force_sensor_driver", params={"diagnostics_period": 0.5, **params})
+        probe.spin(until=lambda: len(wrenches) > 50 or not proc.alive, timeout=30.0)
+        if not wrenches:
+            raise RuntimeError("node produced no wrench:\n" + proc.output())
+        g0, w0, c0, t0 = len(gauges), len(wrenches), _proc_cpu_s(proc.popen.pid), time.time_ns()
+        probe.spin(timeout=seconds)
+        g1, w1, c1, t1 = len(gauges), len(wrenches), _proc_cpu_s(proc.popen.pid), time.time_ns()
+        probe.spin(until=lambda: len(diags) > 0 and time.time_ns() - t1 > 0.6e9, timeout=2.0)
+        values = {kv.key: kv.value for st in diags[-1].status if st.name == "/force_sensor_driver"
+                  for kv in st.values}
+    wall = (t1 - t0) * 1e-9
+    arrivals = np.array([a for a, _ in gauges[g0:g1]]) * 1e-9
+    stamps = np.array([s for _, s in gauges[g0:g1]]) * 1e-9
+    period = 1.0 / float(values.get("set_rate_hz", "416"))
+    dev = np.abs(np.diff(arrivals) - period)
+    age = np.array([a - s for a, s in wrenches[w0:w1]]) * 1e-9
+    n = g1 - g0
+    return dict(rate=n / wall, stamp_rate=(n - 1) / (stamps[-1] - stamps[0]), transfers=8 * n / wall,
+                jit=np.percentile(dev, [50, 99]), wrench_rate=(w1 - w0) / wall,
+                age=np.percentile(age, [50, 99]), cpu_tick_us=float(values.get("cpu_per_set_us", "nan")),
+                cpu_proc_us=(c1 - c0) / max(n, 1) * 1e6, load=(c1 - c0) / wall,
+                overruns=values.get("timer0.overruns", "?"))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sets", type=int, default=20000, help="sets timed for CPU cost")
     ap.add_argument("--sim-seconds", type=float, default=5.0, help="emulated schedule span, s")
     ap.add_argument("--realtime", type=float, default=2.0, help="paced wall-clock run, s (0: skip)")
+    ap.add_argument("--graph", type=float, default=5.0, help="steady-state span per node-process case, s (0: skip)")
+    ap.add_argument("--domain", type=int, default=187, help="private DDS domain id for the graph run")
     args = ap.parse_args(argv)
 
     print("== emulated schedule (%.1f s of sensor clock) ==" % args.sim_seconds)
@@ -136,6 +220,21 @@ def main(argv=None) -> int:
         print(f"achieved set rate     {rate:10.2f} Hz   (target 416)")
         print(f"wake-up lateness      p50 {late[0] * 1e6:8.1f} us   p99 {late[1] * 1e6:8.1f} us")
         print(f"inter-set jitter      p50 {dev[0] * 1e6:8.1f} us   p99 {dev[1] * 1e6:8.1f} us")
+
+    if args.graph > 0.0:
+        print("\n== graph run: force_sensor_driver process over DDS, %.1f s per case ==" % args.graph)
+        print(f"{'case':<22}{'sets/s':>8}{'stamp/s':>9}{'xfer/s':>8}{'jit p50':>9}{'jit p99':>9}"
+              f"{'wrench/s':>9}{'age p50':>9}{'age p99':>9}{'cpu/set':>9}{'proc/set':>9}{'load':>6}")
+        print(f"{'':<22}{'':>8}{'':>9}{'':>8}{'us':>9}{'us':>9}{'':>9}{'ms':>9}{'ms':>9}{'us':>9}{'us':>9}{'':>6}")
+        for label, params in GRAPH_CASES:
+            r = graph_run(args.graph, args.domain, params)
+            print(f"{label:<22}{r['rate']:>8.1f}{r['stamp_rate']:>9.1f}{r['transfers']:>8.0f}"
+                  f"{r['jit'][0] * 1e6:>9.0f}{r['jit'][1] * 1e6:>9.0f}{r['wrench_rate']:>9.1f}"
+                  f"{r['age'][0] * 1e3:>9.2f}{r['age'][1] * 1e3:>9.2f}{r['cpu_tick_us']:>9.1f}"
+                  f"{r['cpu_proc_us']:>9.1f}{r['load']:>6.0%}")
+        print(f"paper: 416 sets/s, 3328 transfers/s, sgtoft() {PAPER_SGTOFT_US:.0f} us/set on the MC3200, "
+              f"interrupt load >= {PAPER_INTERRUPT_LOAD:.0%} of the 68020")
+        print("cpu/set: node timer callback (thread CPU); proc/set and load: the whole node process")
 
     print("\nrerun: cd /work/main && PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py "
           + " ".join(sys.argv[1:]))
