@@ -38,6 +38,21 @@ from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 
 _ANY = SampleState.Any | ViewState.Any | InstanceState.Any
+_PR_SET_TIMERSLACK = 29
+
+
+def _reduce_timer_slack(slack_ns: int = 1000) -> None:
+    """Linux coalesces a sleeping thread's wake-ups within its timer slack (default 50 us);
+    1 us halves the median timer jitter of a 1 kHz loop (bench/dds_latency.py reports it)."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            ctypes.CDLL(None).prctl(_PR_SET_TIMERSLACK, slack_ns, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+
+_reduce_timer_slack()
 BUILTIN_PARAMETERS = ("use_sim_time",)
 DISCOVERY_TOPIC = "ros_discovery_info"
 

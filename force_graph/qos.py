@@ -2,7 +2,10 @@
 
 Each profile mirrors an ``rmw_qos_profile_t`` of ROS 2 Jazzy. ``to_dds`` adds what
 rmw_cyclonedds always adds: XCDR1 as the only data representation and the
-``typehash=RIHS01_...;`` USER_DATA on endpoints.
+``typehash=RIHS01_...;`` USER_DATA on endpoints; ``from_dds`` reads a discovered
+endpoint's Cyclone ``Qos`` back. ``to_rosbag2``/``from_rosbag2`` are the one place
+the rosbag2 ``offered_qos_profiles`` form is written and parsed (``force_graph.bag``
+uses this class for every QoS it stores).
 """
 
 from __future__ import annotations
@@ -74,11 +77,15 @@ class QosProfile:
         return Qos(*policies)
 
     def to_rosbag2(self) -> dict:
-        """The profile as rosbag2 writes it in ``offered_qos_profiles`` (Jazzy, metadata version 9)."""
+        """The profile as rosbag2 stores it in ``offered_qos_profiles`` (Jazzy, metadata version 9).
+
+        The only renderer of that form: a bag's metadata.yaml and its MCAP channel
+        metadata both come from here (rosbags yields no messages when they differ).
+        Infinite durations are ``RMW_DURATION_INFINITE`` = {sec: 9223372036, nsec: 854775807}
+        (what rosbag2 writes since Humble; Foxy wrote {2147483647, 4294967295}).
+        """
         def dur(value: float) -> dict:
-            if not math.isfinite(value):
-                return {"sec": 2147483647, "nsec": 4294967295}
-            ns = _ns(value)
+            ns = DURATION_INFINITE_NS if not math.isfinite(value) else min(_ns(value), DURATION_INFINITE_NS)
             return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
         return {
             "history": self.history,
@@ -91,6 +98,103 @@ class QosProfile:
             "liveliness_lease_duration": dur(self.liveliness_lease_duration),
             "avoid_ros_namespace_conventions": False,
         }
+
+    @classmethod
+    def from_rosbag2(cls, dct) -> "QosProfile":
+        """Parse one ``offered_qos_profiles`` entry: v9 names or v8 integer enums (rmw/types.h order).
+
+        ``system_default``/``best_available``/``unknown`` become this class's defaults,
+        ``manual_by_node`` (deprecated) becomes ``manual_by_topic``, a keep-last depth 0
+        (what rmw reports for remote endpoints) becomes 10; a duration of 0
+        (unspecified) or >= the rmw/Foxy infinite markers becomes ``math.inf``.
+        Raises ValueError on a malformed mapping.
+        """
+        try:
+            history = _enum(dct["history"], _HISTORY_NAMES, KEEP_LAST)
+            depth = int(dct["depth"])
+            if history == KEEP_LAST and depth < 1:
+                depth = DEFAULT_DEPTH
+            return cls(
+                reliability=_enum(dct["reliability"], _RELIABILITY_NAMES, RELIABLE),
+                durability=_enum(dct["durability"], _DURABILITY_NAMES, VOLATILE),
+                history=history,
+                depth=depth,
+                deadline=_seconds(dct["deadline"]),
+                lifespan=_seconds(dct["lifespan"]),
+                liveliness=_enum(dct["liveliness"], _LIVELINESS_NAMES, AUTOMATIC),
+                liveliness_lease_duration=_seconds(dct["liveliness_lease_duration"]),
+            )
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise ValueError(f"malformed rosbag2 QoS profile {dct!r}: {exc!r}") from None
+
+    @classmethod
+    def from_dds(cls, dds_qos: Qos) -> "QosProfile":
+        """The ROS profile of a Cyclone ``Qos`` (e.g. a discovered endpoint's), as rmw_cyclonedds reads it.
+
+        Policies a Qos leaves out take the DDS defaults a writer gets (reliable,
+        volatile, keep-last 1, infinite durations).
+        """
+        fields: dict = {"depth": 1}
+        for policy in dds_qos:
+            name = type(policy).__name__.rpartition(".")[2]  # "History.KeepLast" -> "KeepLast"
+            if name in ("Reliable", "BestEffort"):
+                fields["reliability"] = BEST_EFFORT if name == "BestEffort" else RELIABLE
+            elif name in ("Volatile", "TransientLocal", "Transient", "Persistent"):
+                fields["durability"] = VOLATILE if name == "Volatile" else TRANSIENT_LOCAL
+            elif name == "KeepLast":
+                fields["history"], fields["depth"] = KEEP_LAST, int(policy.depth)
+            elif name == "KeepAll":
+                fields["history"], fields["depth"] = KEEP_ALL, DEFAULT_DEPTH  # depth unused by keep-all
+            elif name == "Deadline":
+                fields["deadline"] = _from_dds_ns(policy.deadline)
+            elif name == "Lifespan":
+                fields["lifespan"] = _from_dds_ns(policy.lifespan)
+            elif name in ("Automatic", "ManualByParticipant", "ManualByTopic"):
+                fields["liveliness"] = MANUAL_BY_TOPIC if name == "ManualByTopic" else AUTOMATIC
+                fields["liveliness_lease_duration"] = _from_dds_ns(policy.lease_duration)
+        return cls(**fields)
+
+
+#: rmw's infinite duration (RMW_DURATION_INFINITE = INT64_MAX) [ns].
+DURATION_INFINITE_NS = 2**63 - 1
+#: rosbag2 Foxy's rendering of infinite, {sec: 2**31-1, nsec: 2**32-1}, in [ns].
+_FOXY_INFINITE_NS = 2147483647 * 1_000_000_000 + 4294967295
+#: rmw_qos_profile_default depth [messages].
+DEFAULT_DEPTH = 10
+# Names in rmw enum order, so a metadata-v8 integer is an index (rmw/types.h).
+_HISTORY_NAMES = ("system_default", KEEP_LAST, KEEP_ALL, "unknown")
+_RELIABILITY_NAMES = ("system_default", RELIABLE, BEST_EFFORT, "unknown", "best_available")
+_DURABILITY_NAMES = ("system_default", TRANSIENT_LOCAL, VOLATILE, "unknown", "best_available")
+_LIVELINESS_NAMES = ("system_default", AUTOMATIC, "manual_by_node", MANUAL_BY_TOPIC, "unknown", "best_available")
+
+
+def _enum(value, names: tuple[str, ...], default: str) -> str:
+    """A rosbag2 enum (name or v8 integer) -> a name this class accepts."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        if not 0 <= value < len(names):
+            raise ValueError(f"QoS enum value {value} out of range 0..{len(names) - 1}")
+        value = names[value]
+    value = str(value).lower()
+    if value not in names:
+        raise ValueError(f"unknown QoS policy value {value!r} (known: {', '.join(names)})")
+    if value == "manual_by_node":
+        return MANUAL_BY_TOPIC
+    return default if value in ("system_default", "unknown", "best_available") else value
+
+
+def _seconds(dct) -> float:
+    """rosbag2 ``{sec, nsec}`` -> [s]; unspecified (0) or infinite markers -> ``math.inf``."""
+    ns = int(dct["sec"]) * 1_000_000_000 + int(dct["nsec"])
+    if ns < 0:
+        raise ValueError(f"negative QoS duration {dct!r}")
+    if ns == 0 or ns >= min(DURATION_INFINITE_NS, _FOXY_INFINITE_NS):
+        return INFINITE
+    return ns / 1e9
+
+
+def _from_dds_ns(ns: int) -> float:
+    """Cyclone duration [ns] -> [s]; DDS_INFINITY -> ``math.inf``."""
+    return INFINITE if ns >= DURATION_INFINITE_NS else int(ns) / 1e9
 
 
 def _ns(seconds: float) -> int:

@@ -12,9 +12,10 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from force_graph.bag import SENSOR_DATA_QOS, BagError, BagWriter, QosProfile, load_metadata, read_raw
+from force_graph.bag import BagError, BagWriter, load_metadata, read_raw
 from force_graph.bag.qos import qos_from_yaml
 from force_graph.bag.samples import JOINT_STATE, WRENCH, joint_state, stamp, wrench_stamped
+from force_graph.qos import SENSOR_DATA, QosProfile
 
 STRAIN = "force_graph_msgs/msg/StrainGauges"
 STRAIN_MSG = """\
@@ -43,7 +44,7 @@ def strain(ts, i, t_ns):
 
 
 TOPICS = [
-    ("/ft/wrench", WRENCH, SENSOR_DATA_QOS),
+    ("/ft/wrench", WRENCH, SENSOR_DATA),
     ("/joint_states", JOINT_STATE, QosProfile(depth=1, durability="transient_local")),
     ("/ft/strain", STRAIN, None),
 ]
@@ -110,7 +111,7 @@ def test_metadata_and_channels_match_rosbags_writer(tmp_path):
         for topic, typ, qos in TOPICS:
             from rosbags.rosbag2.metadata import parse_qos
 
-            profiles = parse_qos([(qos or QosProfile()).to_dict()])
+            profiles = parse_qos([(qos or QosProfile()).to_rosbag2()])
             conns[topic] = w.add_connection(topic, typ, typestore=ts, offered_qos_profiles=profiles)
         for topic, typ, i, t in schedule(20):
             w.write(conns[topic], t, ts.serialize_cdr(MAKERS[typ](ts, i, t), typ))

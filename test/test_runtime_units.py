@@ -94,7 +94,7 @@ def test_qos_profiles_map_to_rmw_semantics():
     wd = qos.watchdog(qos.SENSOR_DATA, 0.002, 3)
     assert Policy.Deadline(6_000_000) in wd.to_dds()
     assert qos.ROSOUT.to_rosbag2()["durability"] == "transient_local"
-    assert qos.DEFAULT.to_rosbag2()["deadline"] == {"sec": 2147483647, "nsec": 4294967295}
+    assert qos.DEFAULT.to_rosbag2()["deadline"] == {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE
     with pytest.raises(ValueError, match="reliability"):
         qos.QosProfile(reliability="sometimes")
 

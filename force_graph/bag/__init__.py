@@ -1,26 +1,35 @@
-"""MCAP bag storage, rosbag2 (Jazzy, version 9) compatible, without middleware.
+"""MCAP bags, rosbag2 (Jazzy, version 9) compatible: storage, and record/play over DDS.
+
+Storage (no middleware):
 
 - :class:`BagWriter` writes CDR bytes into ``NAME/NAME_<i>.mcap`` + ``metadata.yaml``;
 - :func:`read`, :func:`read_raw`, :func:`to_arrays` read a folder or one file
   (indexed, or the non-indexed path for a file cut by SIGKILL);
 - :class:`QueuedWriter` is the recorder's bounded, loss-counting hand-off to one writer thread;
 - :class:`Player` times a replay (the caller publishes);
-- :func:`reindex` recovers a killed recording; :func:`bag_info` is ``ros2 bag info``.
+- :func:`reindex` recovers a killed recording; :func:`bag_info` is ``ros2 bag info``;
+- QoS is the runtime's :class:`force_graph.qos.QosProfile` (re-exported here), rendered
+  for rosbag2 only by ``QosProfile.to_rosbag2``.
+
+Over DDS (``fgraph bag record | play``; the node runtime is imported only when used):
+
+- :class:`Recorder` / :func:`record` subscribe raw to discovered topics (:func:`subscription_qos`);
+- :func:`play` republishes a :class:`Player`'s events raw (:func:`playback_qos`).
 """
 
 from .errors import BagError, TruncatedBagError
 from .info import BagInfo, bag_info, format_info
 from .layout import BagMetadata, load_metadata
+from .play import bag_topics, play, playback_qos
 from .playback import PlayEvent, Player, PlayOptions, PlayStats, clock_cdr, parse_remaps
-from .qos import DEFAULT_QOS, SENSOR_DATA_QOS, QosProfile
+from .qos import QosProfile
+from .recorder import Recorder, RecordOptions, RecordSummary, record, subscription_qos
 from .reader import RawMessage, TruncatedBagWarning, bag_files, read, read_raw, to_arrays
 from .record_queue import QueuedWriter, QueueStats
 from .reindex import ReindexReport, reindex
 from .writer import BagWriter, default_typestore
 
 __all__ = [
-    "DEFAULT_QOS",
-    "SENSOR_DATA_QOS",
     "BagError",
     "BagInfo",
     "BagMetadata",
@@ -33,18 +42,26 @@ __all__ = [
     "QueueStats",
     "QueuedWriter",
     "RawMessage",
+    "RecordOptions",
+    "RecordSummary",
+    "Recorder",
     "ReindexReport",
     "TruncatedBagError",
     "TruncatedBagWarning",
     "bag_files",
+    "bag_topics",
     "clock_cdr",
     "bag_info",
     "default_typestore",
     "format_info",
     "load_metadata",
     "parse_remaps",
+    "play",
+    "playback_qos",
     "read",
     "read_raw",
+    "record",
     "reindex",
+    "subscription_qos",
     "to_arrays",
 ]

@@ -7,12 +7,15 @@ ones divided by ``rate``; ``rate=None`` publishes as
 fast as possible. With ``clock_hz`` set, ``/clock`` (rosgraph_msgs/msg/Clock)
 events carrying the bag time are interleaved at that wall rate, so sim-time
 nodes run against the bag. ``--loop`` repeats, shifting bag time by the
-bag's span plus one recorded period per pass.
+bag's span plus one recorded period per pass. With ``read_ahead=False`` the
+messages stream from disk instead of being loaded first (for bags larger than memory).
 """
 
 from __future__ import annotations
 
-import heapq
+from array import array
+import itertools
+import queue
 import threading
 import time
 from dataclasses import dataclass, field
@@ -45,6 +48,9 @@ class PlayOptions:
     """Repeat forever (until ``stop`` is set)."""
     clock_hz: float | None = None
     """Publish /clock at this wall rate [Hz]; None = no /clock (ros2 bag play --clock default 40)."""
+    read_ahead: bool = True
+    """Load the whole selection into memory before the first publication (no disk reads
+    while playing); False = stream from the files (log-time order per file, split files in turn)."""
 
     def __post_init__(self) -> None:
         if self.rate is not None and not (0 < self.rate < float("inf")):
@@ -96,6 +102,46 @@ def parse_remaps(items: Iterable[str]) -> dict[str, str]:
     return out
 
 
+#: Messages a streaming player reads ahead on its reader thread (ros2 bag play's read-ahead queue).
+PREFETCH_MESSAGES = 1000
+_END = object()
+
+
+def prefetch(items: Iterable, size: int) -> Iterator:
+    """Iterate ``items`` on a background thread, ``size`` items ahead (disk reads and chunk
+    decompression then never delay a due publication). Closing the iterator stops the thread."""
+    buf: queue.Queue = queue.Queue(maxsize=size)
+    done = threading.Event()
+
+    def fill() -> None:
+        try:
+            for item in items:
+                while not done.is_set():
+                    try:
+                        buf.put(item, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if done.is_set():
+                    return
+            buf.put(_END)
+        except BaseException as exc:  # re-raised in the consumer (e.g. BagError on a corrupt chunk)
+            buf.put(exc)
+
+    thread = threading.Thread(target=fill, name="bag-prefetch", daemon=True)
+    thread.start()
+    try:
+        while True:
+            item = buf.get()
+            if item is _END:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        done.set()
+
+
 def clock_cdr(typestore: "Typestore", t_ns: int) -> bytes:
     """rosgraph_msgs/msg/Clock for bag time ``t_ns`` [ns], CDR-serialised."""
     sec, nsec = divmod(int(t_ns), 1_000_000_000)
@@ -111,43 +157,67 @@ class Player:
         self.options = options or PlayOptions()
         self.typestore = typestore if typestore is not None else default_typestore()
         self._messages: list[RawMessage] | None = None
-        self._t0 = 0
+        self._messages_all: list[RawMessage] | None = None
+        self._start: int | None = None
+
+    def start_ns(self) -> int:
+        """Bag time at play start: the first message on any topic plus ``start_offset_s`` [ns]."""
+        if self._start is None:
+            if self._messages_all is not None:
+                first = self._messages_all[0] if self._messages_all else None
+            else:
+                first = next(iter(read_raw(self.path)), None)
+            base = first.log_time_ns if first is not None else 0
+            self._start = base + int(self.options.start_offset_s * 1e9)
+        return self._start
 
     def messages(self) -> list[RawMessage]:
         """Selected bag messages in log-time order (loaded once)."""
         if self._messages is None:
-            msgs = sorted(read_raw(self.path), key=lambda m: m.log_time_ns)
-            # The offset counts from the bag's first message on any topic (as ros2 bag play).
-            self._t0 = (msgs[0].log_time_ns if msgs else 0) + int(self.options.start_offset_s * 1e9)
-            wanted = None if self.options.topics is None else set(self.options.topics)
-            self._messages = [
-                m for m in msgs if m.log_time_ns >= self._t0 and (wanted is None or m.topic in wanted)
-            ]
+            self._messages_all = sorted(read_raw(self.path), key=lambda m: m.log_time_ns)
+            self._start = None
+            t0 = self.start_ns()
+            self._messages = [m for m in self._messages_all if m.log_time_ns >= t0 and self._wanted(m.topic)]
+            self._messages_all = None
         return self._messages
+
+    def _wanted(self, topic: str) -> bool:
+        return self.options.topics is None or topic in self.options.topics
+
+    def _one_pass(self) -> Iterator[RawMessage]:
+        if self.options.read_ahead:
+            yield from self.messages()
+            return
+        t0 = self.start_ns()
+        topics = None if self.options.topics is None else list(self.options.topics)
+        yield from prefetch(read_raw(self.path, topics, start_ns=t0), PREFETCH_MESSAGES)
 
     def events(self) -> Iterator[PlayEvent]:
         """Due-time ordered events (infinite when looping)."""
-        msgs = self.messages()
-        if not msgs:
-            return
         opt = self.options
-        t0 = self._t0  # bag time at play start [ns]
-        span = msgs[-1].log_time_ns - t0
-        gaps = [b.log_time_ns - a.log_time_ns for a, b in zip(msgs, msgs[1:])]
-        period = sorted(gaps)[len(gaps) // 2] if gaps else 1_000_000
+        if opt.read_ahead and not self.messages():
+            return
+        t0 = self.start_ns()
         speed = opt.rate or 0.0
 
         def passes() -> Iterator[PlayEvent]:
-            k = 0
+            shift, k = 0, 0
             while True:
-                shift = k * (span + period)
-                for m in msgs:
+                last, gaps = None, array("q")
+                for m in self._one_pass():
+                    if last is not None:
+                        gaps.append(m.log_time_ns - last)
+                    last = m.log_time_ns
                     bag_t = m.log_time_ns + shift
                     due = (bag_t - t0) / speed * 1e-9 if speed else 0.0
                     yield PlayEvent(due, opt.remap.get(m.topic, m.topic), m.type_name, m.data, bag_t)
-                k += 1
-                if not opt.loop:
+                if last is None or not opt.loop:
                     return
+                if k == 0:  # span and median period of the first pass fix every later shift
+                    span = last - t0
+                    period = sorted(gaps)[len(gaps) // 2] if gaps else 1_000_000
+                k += 1
+                shift = k * (span + period)
 
         if opt.clock_hz is None or not speed:
             yield from passes()
@@ -158,17 +228,18 @@ class Player:
             while True:
                 due = j / opt.clock_hz
                 bag_t = t0 + int(due * speed * 1e9)
-                if not opt.loop and bag_t > msgs[-1].log_time_ns:
-                    return
                 yield PlayEvent(due, CLOCK_TOPIC, CLOCK_TYPE, clock_cdr(self.typestore, bag_t), bag_t, True)
                 j += 1
 
-        # ticks first on equal due time, so a sim-time node sees the clock before the data
-        yield from (e for _, _, e in heapq.merge(
-            ((e.due_s, 1, e) for e in passes()),
-            ((e.due_s, 0, e) for e in ticks()),
-            key=lambda x: (x[0], x[1]),
-        ))
+        # ticks first on equal due time, so a sim-time node sees the clock before the data;
+        # without --loop the ticks end with the last message
+        tick_it = ticks()
+        tick = next(tick_it)
+        for event in passes():
+            while tick.due_s <= event.due_s:
+                yield tick
+                tick = next(tick_it)
+            yield event
 
     def run(
         self,
@@ -189,8 +260,12 @@ class Player:
             spin_s: Busy-wait window before a due time [s], for sub-ms timing.
         """
         stats = PlayStats()
+        events = self.events()
+        first = next(events, None)  # opening the bag is not part of the timeline
+        if first is None:
+            return stats
         start = now()
-        for event in self.events():
+        for event in itertools.chain([first], events):
             if stop is not None and stop.is_set():
                 break
             while True:

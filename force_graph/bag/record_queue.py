@@ -50,12 +50,19 @@ class QueueStats:
 class QueuedWriter:
     """Thread-safe front of a BagWriter: ``add_topic``/``put`` from any thread, one writer thread."""
 
-    def __init__(self, writer: BagWriter, maxsize: int = 65536, put_timeout_s: float = 1.0) -> None:
+    def __init__(self, writer: BagWriter, maxsize: int = 65536, put_timeout_s: float = 1.0,
+                 flush_period_s: float | None = None) -> None:
         """Args:
         writer: The bag to fill (used only from the writer thread from now on).
         maxsize: Queue capacity [messages].
         put_timeout_s: Longest a full queue blocks a ``put`` before the message is lost [s].
+        flush_period_s: Close the open chunk once its oldest message has waited this long
+            in wall time [s] (also when no more messages come), so a SIGKILL loses at most
+            about this much; None = the writer's own chunking only.
         """
+        if flush_period_s is not None and not (0 < flush_period_s < float("inf")):
+            raise ValueError(f"flush_period_s must be a finite number > 0 [s] or None, got {flush_period_s!r}")
+        self.flush_period_s = flush_period_s
         if maxsize <= 0:
             raise ValueError(f"maxsize must be > 0 [messages], got {maxsize!r}")
         if not put_timeout_s >= 0:
@@ -129,8 +136,28 @@ class QueuedWriter:
             self.stats.lost[topic] += 1
 
     def _drain(self) -> None:
+        pending_since: float | None = None  # wall time of the oldest message not yet flushed [s]
         while True:
-            item = self._queue.get()
+            if pending_since is not None and self.flush_period_s is not None:
+                wait = pending_since + self.flush_period_s - time.monotonic()
+                if wait <= 0:
+                    item = None
+                else:
+                    try:
+                        item = self._queue.get(timeout=wait)
+                    except queue.Empty:
+                        item = None
+                if item is None:
+                    try:
+                        self.writer.flush()
+                    except BaseException as exc:  # disk full on flush: same as on write
+                        self.error = exc
+                        self._lose_rest()
+                        return
+                    pending_since = None
+                    continue
+            else:
+                item = self._queue.get()
             if item is _STOP:
                 return
             try:
@@ -138,6 +165,8 @@ class QueuedWriter:
                     self.writer.add_topic(*item[1:])
                     continue
                 self.writer.write(*item[1:])
+                if pending_since is None:
+                    pending_since = time.monotonic()
                 with self._lock:
                     self.stats.written += 1
             except ValueError:
@@ -147,10 +176,15 @@ class QueuedWriter:
                 self.error = exc
                 if item[0] == "msg":
                     self._lose(item[1])
-                while True:
-                    try:
-                        rest = self._queue.get_nowait()
-                    except queue.Empty:
-                        return
-                    if rest is not _STOP and rest[0] == "msg":
-                        self._lose(rest[1])
+                self._lose_rest()
+                return
+
+    def _lose_rest(self) -> None:
+        """After a writer failure: count every queued message as lost."""
+        while True:
+            try:
+                rest = self._queue.get_nowait()
+            except queue.Empty:
+                return
+            if rest is not _STOP and rest[0] == "msg":
+                self._lose(rest[1])

@@ -1,0 +1,257 @@
+"""``fgraph bag record``: DDS discovery -> raw subscriptions -> :class:`QueuedWriter` -> MCAP.
+
+Topics, their types and the publishers' offered QoS come from DDS discovery
+(:class:`force_graph.graph.GraphObserver`); each topic is subscribed raw
+(CDR bytes and the DDS sample info, on Cyclone's listener thread) with the
+QoS rosbag2 asks for (rosbag2 PR #355, "adaptive" request): best effort if
+any publisher is best effort, transient local only if every publisher is,
+keep-all history; deadline and liveliness are left at their loosest so every
+publisher matches. The bag stores the publishers' own QoS (one profile per
+publisher, as ``ros2 bag record`` does), the receive time as log time and
+the DDS source timestamp as publish time. The listener only queues; the
+single writer thread of :class:`QueuedWriter` compresses and writes, and
+closes a chunk every ``flush_period_s`` of wall time so a SIGKILL loses at
+most that much. With ``all_topics`` discovery keeps running, so topics that
+appear later are recorded too.
+"""
+
+from __future__ import annotations
+
+import gc
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Sequence
+
+from .. import msgs
+from ..qos import BEST_EFFORT, KEEP_ALL, RELIABLE, TRANSIENT_LOCAL, VOLATILE, QosProfile
+from .layout import BagMetadata
+from .record_queue import QueuedWriter
+from .writer import BagWriter
+
+if TYPE_CHECKING:
+    from ..graph import GraphObserver
+    from ..node import Node
+
+#: Python thread switch interval while recording [s] (interpreter default 0.005).
+RECORD_SWITCH_INTERVAL_S = 2e-4
+
+
+def subscription_qos(offered: Sequence[QosProfile]) -> QosProfile:
+    """The QoS a recorder requests to match every publisher in ``offered`` (rosbag2's adaptive rule).
+
+    Reliability and durability are the only policies that decide delivery: the
+    stricter value only when all publishers offer it. History is keep-all so the
+    reader never overwrites a sample before the listener took it.
+    """
+    best_effort = any(p.reliability == BEST_EFFORT for p in offered)
+    latched = bool(offered) and all(p.durability == TRANSIENT_LOCAL for p in offered)
+    return QosProfile(
+        reliability=BEST_EFFORT if best_effort else RELIABLE,
+        durability=TRANSIENT_LOCAL if latched else VOLATILE,
+        history=KEEP_ALL,
+    )
+
+
+def is_hidden(topic: str) -> bool:
+    """A ROS hidden topic: some name component starts with ``_`` (ros2 ``--include-hidden-topics``)."""
+    return any(part.startswith("_") for part in topic.split("/"))
+
+
+@dataclass
+class RecordOptions:
+    """Options of ``fgraph bag record`` (names follow ``ros2 bag record``)."""
+
+    output: Path
+    """Bag folder to create; its last component is the bag NAME."""
+    topics: tuple[str, ...] = ()
+    """Topics to record (fully qualified); empty with ``all_topics``."""
+    all_topics: bool = False
+    """Record every topic that has a publisher, including ones that appear later."""
+    include_hidden: bool = False
+    """With ``all_topics``, also record hidden topics (a name component starting with ``_``)."""
+    compression: str = "zstd"
+    """Chunk compression: zstd | lz4 | none."""
+    max_bag_size: int | None = None
+    """Split to a new file at this size [bytes]; None = never."""
+    max_bag_duration_s: float | None = None
+    """Split to a new file at this log-time span [s]; None = never."""
+    flush_period_s: float = 0.01
+    """Close the open chunk after this wall time [s]: bounds what a SIGKILL loses."""
+    discovery_period_s: float = 0.1
+    """How often discovery is polled for new topics [s] (rosbag2's default); polling
+    stops once every named topic is subscribed, and goes on with ``all_topics``."""
+    queue_size: int = 1 << 17
+    """Capacity of the hand-off queue [messages]."""
+    exclude_participants: frozenset = field(default_factory=frozenset)
+    """DDS participant GUIDs whose publishers are not recorded (the recorder's own)."""
+
+    def __post_init__(self) -> None:
+        self.output = Path(self.output)
+        if not self.all_topics and not self.topics:
+            raise ValueError("give topics to record, or -a/--all")
+        for topic in self.topics:
+            if not topic.startswith("/"):
+                raise ValueError(f"topic {topic!r} must be fully qualified ('/name')")
+        for name in ("flush_period_s", "discovery_period_s"):
+            value = getattr(self, name)
+            if not (0 < value < float("inf")):
+                raise ValueError(f"{name} must be a finite number > 0 [s], got {value!r}")
+
+
+@dataclass
+class RecordSummary:
+    """What a recording did, printed at the end."""
+
+    metadata: BagMetadata
+    """The finalised bag's metadata."""
+    received: int
+    """Messages handed over by DDS [count]."""
+    lost: dict[str, int]
+    """Messages received but not stored, per topic [count]."""
+    blocked_puts: int
+    """Hand-offs that found the queue full and waited [count]."""
+    max_depth: int
+    """Peak queue depth [messages]."""
+
+    def lines(self) -> list[str]:
+        """Human summary (stdout at the end of ``fgraph bag record``)."""
+        meta = self.metadata
+        out = [
+            f"recorded {meta.message_count} messages on {len(meta.topics)} topics "
+            f"({len(meta.files)} file{'s' * (len(meta.files) != 1)}, {meta.duration_ns / 1e9:.3f} s)",
+        ]
+        out += [f"  {t.name} [{t.type_name}]: {t.message_count}" for t in meta.topics]
+        total = sum(self.lost.values())
+        out.append(f"lost messages: {total} (received {self.received}, queue peak {self.max_depth}, "
+                   f"blocked hand-offs {self.blocked_puts})")
+        out += [f"  lost on {topic}: {n}" for topic, n in sorted(self.lost.items()) if n]
+        return out
+
+
+class Recorder:
+    """Records the topics of ``options`` seen on ``node``'s domain; call :meth:`close` to finalise.
+
+    Discovery is polled by a timer on ``node`` (run ``node.spin()``); the raw
+    subscriptions run inline on Cyclone's listener thread and only queue bytes.
+    The recorder owns ``node`` from here on: :meth:`close` destroys it.
+    """
+
+    def __init__(self, node: "Node", options: RecordOptions, observer: "GraphObserver | None" = None,
+                 log: Callable[[str], None] | None = None) -> None:
+        from ..graph import GraphObserver
+
+        self.node = node
+        self.options = options
+        self.log = log or (lambda text: print(text, flush=True))
+        self.writer = BagWriter(
+            options.output,
+            compression=options.compression,
+            split_size_bytes=options.max_bag_size,
+            split_duration_s=options.max_bag_duration_s,
+            flush_interval_s=None,
+            typestore=msgs.typestore(),
+        )
+        self.queue = QueuedWriter(self.writer, maxsize=options.queue_size,
+                                  flush_period_s=options.flush_period_s).start()
+        self.observer = observer if observer is not None else GraphObserver(node.domain_id)
+        self._own = {node.participant.guid, self.observer.participant.guid} | set(options.exclude_participants)
+        self.subscribed: dict[str, object] = {}
+        """Topic -> raw Subscription, in the order topics were found."""
+        self._refused: set[tuple[str, str]] = set()
+        self._closed = False
+        self._timer = node.create_timer(options.discovery_period_s, self.discover)
+        self.discover()
+
+    def wanted(self, topic: str) -> bool:
+        """Whether ``topic`` is to be recorded under the options."""
+        if self.options.topics and topic in self.options.topics:
+            return True
+        if not self.options.all_topics or not topic.startswith("/"):
+            return False
+        return self.options.include_hidden or not is_hidden(topic)
+
+    def discover(self) -> list[str]:
+        """Subscribe to every wanted topic that now has a publisher; returns the new ones."""
+        if self._closed:
+            return []
+        by_topic: dict[str, list] = {}
+        for ep in self.observer.publishers():
+            if ep.participant in self._own or ep.topic in self.subscribed or not self.wanted(ep.topic):
+                continue
+            by_topic.setdefault(ep.topic, []).append(ep)
+        new = []
+        for topic, eps in by_topic.items():
+            types = sorted({e.type for e in eps})
+            if len(types) != 1:
+                self._refuse(topic, "/".join(types), f"has several types ({', '.join(types)}), not recorded")
+                continue
+            type_name = types[0]
+            try:
+                msgs.get(type_name)
+            except msgs.UnknownTypeError:
+                self._refuse(topic, type_name, f"type {type_name} is unknown here, not recorded")
+                continue
+            offered = tuple(QosProfile.from_dds(e.qos) for e in eps)
+            self.queue.add_topic(topic, type_name, offered)
+            self.subscribed[topic] = self.node.create_subscription(
+                type_name, topic, self._handler(topic), subscription_qos(offered), raw=True, inline=True)
+            self.log(f"subscribed to topic '{topic}' [{type_name}] "
+                     f"({len(offered)} publisher{'s' * (len(offered) != 1)}, {offered[0].reliability})")
+            new.append(topic)
+        if not self.options.all_topics and all(t in self.subscribed for t in self.options.topics):
+            # every named topic found: stop polling (each poll holds the GIL while it reads
+            # discovery data, delaying the listener's receive time stamps)
+            self._timer.cancel()
+        return new
+
+    def _refuse(self, topic: str, type_name: str, why: str) -> None:
+        if (topic, type_name) not in self._refused:
+            self._refused.add((topic, type_name))
+            self.log(f"warning: topic '{topic}' {why}")
+
+    def _handler(self, topic: str) -> Callable:
+        put, now_ns = self.queue.put, self.node.now_ns
+
+        def on_sample(item) -> None:  # Cyclone listener thread: queue only
+            data, info = item
+            put(topic, data, now_ns(), int(info.source_timestamp))
+        return on_sample
+
+    def close(self) -> RecordSummary:
+        """Destroy ``node`` (ends discovery and every callback), drain the queue, finalise the bag."""
+        self._closed = True
+        try:
+            self.observer.close()
+        finally:
+            self.node.destroy()  # no more callbacks after this: everything received is queued
+        meta = self.queue.close()
+        stats = self.queue.stats
+        return RecordSummary(meta, stats.received, dict(stats.lost), stats.blocked_puts, stats.max_depth)
+
+
+def record(options: RecordOptions, *, domain_id: int | None = None, until: Callable[[], bool] | None = None,
+           log: Callable[[str], None] | None = None) -> RecordSummary:
+    """Run a recorder node until SIGINT/SIGTERM (or ``until()``); returns the summary."""
+    from ..node import Node
+
+    node = Node("bag_recorder", domain_id=domain_id)
+    try:
+        recorder = Recorder(node, options, log=log)
+    except BaseException:
+        node.destroy()
+        raise
+    out = log or (lambda text: print(text, flush=True))
+    out(f"recording to {options.output}")
+    # the listener thread gets the GIL back within 0.2 ms (default 5 ms) while the writer
+    # thread compresses, so receive (log) times stay sub-millisecond
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(min(switch, RECORD_SWITCH_INTERVAL_S))
+    gc.freeze()  # start-up objects (type stores) out of the collector's reach: shorter pauses
+    try:
+        node.spin(until=until)
+    finally:
+        sys.setswitchinterval(switch)
+        summary = recorder.close()
+    return summary
+
