@@ -94,6 +94,45 @@ def run_ours(domain: int, rate: float, seconds: float) -> dict:
             "in_order": s["seqs"] == sorted(s["seqs"]), "timer": p["timer"]}
 
 
+def role_udp_sub(port: int, expected: int) -> None:
+    import socket
+    import struct
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", port))
+    sock.settimeout(30)
+    lat = []
+    while len(lat) < expected:
+        data = sock.recv(256)
+        lat.append(time.time_ns() - struct.unpack_from("<q", data)[0])
+    print(json.dumps({"lat_ns": lat[100:]}), flush=True)  # first 100: warm-up
+
+
+def run_python_udp(rate: float, seconds: float, port: int = 47611) -> dict:
+    """Floor of any Python transport: a bare UDP datagram on loopback, stamped and received in Python."""
+    import socket
+    import struct
+    n = int(rate * seconds)
+    sub = subprocess.Popen([sys.executable, __file__, "--role", "udp_sub", "--expected", str(n + 100),
+                            "--port", str(port)], stdout=subprocess.PIPE, text=True)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    pad = b"\0" * 60  # about a WrenchStamped's CDR size
+    deadline = time.monotonic() + 1.0  # let the receiver bind
+    while time.monotonic() < deadline:
+        time.sleep(0.01)
+    t = time.monotonic()
+    for _ in range(n + 400):   # extra datagrams cover any sent before the receiver was ready
+        t += 1.0 / rate
+        while time.monotonic() < t:
+            time.sleep(max(0.0, min(0.0005, t - time.monotonic())))
+        sock.sendto(struct.pack("<q", time.time_ns()) + pad, ("127.0.0.1", port))
+        if sub.poll() is not None:
+            break
+    out, _ = sub.communicate(timeout=30)
+    lat = np.array(json.loads(out.strip().splitlines()[-1])["lat_ns"]) / 1e3
+    return {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)), "max": float(lat.max()),
+            "n": int(lat.size)}
+
+
 _LINE = re.compile(r"50% ([\d.]+)us 90% ([\d.]+)us 99% ([\d.]+)us max ([\d.]+)us cnt (\d+)")
 
 
@@ -126,7 +165,8 @@ def run_ddsperf(domain: int, rate: float, seconds: float) -> dict | None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--role", choices=["pub", "sub"])
+    ap.add_argument("--role", choices=["pub", "sub", "udp_sub"])
+    ap.add_argument("--port", type=int, default=47611)
     ap.add_argument("--domain", type=int, default=int(os.environ.get("FG_BENCH_DOMAIN", "181")))
     ap.add_argument("--rate", type=float, default=1000.0)
     ap.add_argument("--seconds", type=float, default=10.0)
@@ -137,21 +177,26 @@ def main() -> None:
         return role_pub(args.domain, args.rate, args.seconds)
     if args.role == "sub":
         return role_sub(args.domain, args.expected, args.seconds)
+    if args.role == "udp_sub":
+        return role_udp_sub(args.port, args.expected)
 
     c = run_ddsperf(args.domain, args.rate, args.seconds)
     ours = run_ours(args.domain + 1, args.rate, args.seconds)
+    udp = run_python_udp(args.rate, min(args.seconds, 5.0), args.port)
     print(f"one-way latency, {TYPE} at {args.rate:.0f} Hz for {args.seconds:.0f} s, loopback "
           f"(command: {' '.join(sys.argv)})")
     print(f"| path | p50 [us] | p99 [us] | max [us] | samples | lost |")
     print(f"|---|---|---|---|---|---|")
     print(f"| force_graph Python node -> node | {ours['p50']:.1f} | {ours['p99']:.1f} | {ours['max']:.1f} | "
           f"{ours['received']} | {ours['lost']} |")
+    print(f"| bare Python UDP datagram, no DDS (interpreter floor) | {udp['p50']:.1f} | {udp['p99']:.1f} | "
+          f"{udp['max']:.1f} | {udp['n']} | - |")
     if c:
         print(f"| ddsperf C ping-pong / 2 | {c['p50']:.1f} | {c['p99']:.1f} | {c['max']:.1f} | "
               f"{c['roundtrips']} | - |")
-        print(f"\nratios: p50 {ours['p50'] / c['p50']:.1f}x (target <= 3x), p99 {ours['p99'] / c['p99']:.1f}x "
+        print(f"\nratios to ddsperf: p50 {ours['p50'] / c['p50']:.1f}x (target <= 3x), p99 {ours['p99'] / c['p99']:.1f}x "
               f"(target <= 5x); loss {ours['lost']} (target 0); in order: {ours['in_order']}")
-    else:
+    if not c:
         print("\nddsperf not found (apt-get install cyclonedds-tools) - no C baseline")
     t = ours["timer"]
     print(f"publisher timer: fired {t['fired']}, overruns {t['overruns']}, jitter p50 {t['jitter_p50_s'] * 1e6:.0f} us "
