@@ -73,15 +73,19 @@ def _apply(rig, u_prev: float, u: float, period: float, offset: float):
 
 
 def run_torque(rig, tau_cmd: np.ndarray, config: ServoConfig | None, constrained: bool = False,
-               open_loop_delay_s: float = 0.0) -> Trace:
+               open_loop_delay_s: float = 0.0, actuation_offset_s: float | None = None) -> Trace:
     """Drive ``rig`` with desired torques ``tau_cmd`` [N.m], one per period.
 
     ``config=None`` is the open-loop case of Fig 9(a): U = gamma_d / (N k_m g_a).
+    ``actuation_offset_s`` overrides the fractional computation delay the rig applies [s]
+    (0 reproduces the graph's lockstep timing, where sim_plant applies U from t_k on).
     """
     p = ActuatorParams()
     period = config.period_s if config else 0.002
     law = TorqueServoLaw(config, 1) if config else None
     offset = law.actuation_offset_s if law else open_loop_delay_s
+    if actuation_offset_s is not None:
+        offset = actuation_offset_s
     n = tau_cmd.size
     meas, true, us, th = (np.zeros(n) for _ in range(4))
     y, u_prev, w, th_prev = 0.0, 0.0, 0.0, 0.0
@@ -194,11 +198,13 @@ def effective_friction(config: ServoConfig | None, link: str = "free", lo: float
 
 
 def fig9_metrics(config: ServoConfig | None, link: str = "free", amplitude: float = 1.0,
-                 half_period_s: float = 0.25, n_half: int = 6, seed: int = 0) -> tuple[StepMetrics, Trace]:
-    """Rise / overshoot / steady-state error of the measured torque for one square wave."""
+                 half_period_s: float = 0.25, n_half: int = 6, seed: int = 0,
+                 actuation_offset_s: float | None = None) -> tuple[StepMetrics, Trace]:
+    """Rise / overshoot / steady-state error of the measured torque for one square wave
+    (``actuation_offset_s``: see ``run_torque``)."""
     period = config.period_s if config else 0.002
     tr = run_torque(make_rig(link, seed), square_wave(amplitude, half_period_s, n_half, period), config,
-                    constrained=(link == "locked"))
+                    constrained=(link == "locked"), actuation_offset_s=actuation_offset_s)
     return step_metrics(tr.tau_meas, amplitude, half_period_s, period), tr
 
 
