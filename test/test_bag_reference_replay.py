@@ -1,0 +1,52 @@
+"""The shipped reference bag feeds a fresh node under test: the torque servo, replayed from
+``bags/torque_servo_square_wave``, must answer with the very voltages recorded in the bag."""
+
+from pathlib import Path
+
+import pytest
+
+from force_graph import bag, qos
+from force_graph.clock import stamp_to_ns
+from force_graph.launch import fgraph_argv
+from force_graph.node import Node
+
+BAG = Path(__file__).resolve().parents[1] / "bags" / "torque_servo_square_wave"
+NS = "/redesign"
+INPUTS = [f"{NS}/joint_torque_sensors/raw", f"{NS}/joint_states", f"{NS}/joint_torque_command"]
+
+
+def _recorded_commands() -> dict[int, list[float]]:
+    return {stamp_to_ns(msg.header.stamp): list(msg.voltage)
+            for _topic, _t, msg in bag.read(BAG, [f"{NS}/actuator_command"])}
+
+
+def test_reference_bag_is_complete_and_readable_by_rosbags():
+    from rosbags.highlevel import AnyReader
+    from force_graph import msgs
+    with AnyReader([BAG], default_typestore=msgs.typestore()) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    info = bag.bag_info(BAG)
+    assert info.lost_messages == 0
+    assert counts[f"{NS}/actuator_command"] == counts[f"{NS}/joint_torque_sensors/raw"] > 500
+
+
+def test_replayed_inputs_reproduce_recorded_actuator_commands(graph, domain_id):
+    recorded = _recorded_commands()
+    with Node("replay_probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        answers = {}
+        probe.create_subscription("force_graph_msgs/msg/ActuatorCommand", f"{NS}/actuator_command",
+                                  lambda m: answers.__setitem__(stamp_to_ns(m.header.stamp), list(m.voltage)),
+                                  qos.DEFAULT)
+        graph.start("torque_servo", namespace=NS, params={"mode": "lockstep", "preset": "redesigned", "rate": 500.0,
+                                                          "lockstep_command_wait": 5.0})
+        graph.wait_for_topic(f"{NS}/joint_torque_command", publishers=0, subscribers=1, timeout=30)
+        probe.spin(until=lambda: probe.subscriptions[-1].publisher_count > 0, timeout=30)
+        player = graph.start_command(fgraph_argv("bag", "play", str(BAG), "--rate", "4", "--topics", *INPUTS,
+                                                 "--wait-for-subscribers", "20"), "player")
+        n = len(recorded)
+        probe.spin(until=lambda: len(answers) >= n or not player.alive and len(answers) >= n, timeout=60)
+        assert graph.wait_for_exit(player, 30) == 0, player.output()
+        probe.spin(until=lambda: len(answers) >= n, timeout=10)
+    assert set(answers) == set(recorded)
+    mismatched = [t for t in recorded if answers[t] != recorded[t]]
+    assert not mismatched, f"{len(mismatched)} of {n} commands differ, first at t = {min(mismatched) * 1e-9} s"
