@@ -31,7 +31,7 @@ from .params import ParameterError, Parameters
 dds_config.ensure_config()
 
 from cyclonedds._clayer import ddspy_take, ddspy_write  # noqa: E402  (after the config is applied)
-from cyclonedds.core import Listener, SampleState, ViewState, InstanceState  # noqa: E402
+from cyclonedds.core import InstanceState, Listener, Policy, Qos, SampleState, ViewState  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
@@ -191,7 +191,8 @@ class Node:
         self.subscriptions: list[Subscription] = []
         self.callback_errors = 0
 
-        self.participant = DomainParticipant(self.domain_id)
+        # rmw_cyclonedds announces the security enclave in the participant's USER_DATA
+        self.participant = DomainParticipant(self.domain_id, qos=Qos(Policy.Userdata(b"enclave=/;")))
         self.logger = Logger(self.fully_qualified_name, level=self.ros_args.log_level or "INFO")
         self.diagnostics = Diagnostics(self)
         use_sim_time = self.declare_parameter("use_sim_time", False, description="take time from /clock")

@@ -148,3 +148,18 @@ def test_sim_time_timers_follow_clock(domain_id):
         assert me.clock.sim and me.now_ns() == 5_100_000_000
         # timer created at sim time 0 starts on the first clock message (5.000 s): ticks at 5.01 ... 5.10
         assert [t // 1_000_000 for t in ticks] == list(range(5010, 5101, 10))
+
+
+def test_endpoints_carry_rmw_user_data(graph, domain_id):
+    """What rmw_cyclonedds peers parse: typehash=RIHS01_... on endpoints, enclave=/ on the participant."""
+    from cyclonedds.core import Policy
+    from force_graph import msgs
+    from force_graph.graph import GraphObserver
+    graph.start("wrench_talker")
+    with GraphObserver(domain_id) as obs:
+        assert obs.wait_for(lambda o: o.publishers("/opspace/force_command"), 20)
+        ep = obs.publishers("/opspace/force_command")[0]
+        want = f"typehash={msgs.type_hash('geometry_msgs/msg/WrenchStamped')};".encode()
+        assert Policy.Userdata(want) in ep.qos
+        assert obs.wait_for(lambda o: any(Policy.Userdata(b"enclave=/;") in p.qos
+                                          for p in o._part.read(N=100) if p.key == ep.participant), 20)
