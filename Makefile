@@ -21,6 +21,7 @@ demo: setup
 	$(PY) -m torque_servo.demo
 
 bench: setup
+	$(PY) bench/cdr_codec.py
 	$(PY) bench/dds_latency.py --seconds 10
 	$(PY) bench/sim_rate.py --seconds 2 --graph
 	$(PY) bench/sensor_stream.py --sets 5000 --realtime 2 --graph 5
