@@ -33,6 +33,7 @@ docs: setup
 	$(PY) -m force_graph.tools.param_docs > docs/parameters.md
 	$(PY) -m torque_servo.design > docs/experiments/torque_servo/design_report.txt
 	$(PY) -m torque_servo.experiments
+	$(PY) -m torque_servo.full_arm
 
 # Reference recordings in bags/ (see bags/README.md).
 bags: setup

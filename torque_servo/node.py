@@ -32,7 +32,7 @@ from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node, main_wrapper
 from torque_servo.design import PAPER_DELAY
-from torque_servo.presets import paper_config, redesigned_config
+from torque_servo.presets import PUMA560_JOINTS, paper_config, puma560_law, redesigned_config
 from torque_servo.servo_law import TorqueServoLaw
 from torque_servo.watchdog import TorqueWatchdog, WatchdogConfig
 
@@ -52,7 +52,7 @@ class TorqueServoNode(Node):
         delay = p("computation_delay", PAPER_DELAY, unit="s", range=(0.0, 0.1), description="computation "
                   "delay designed for; whole periods are also applied as a FIFO (paper: 0.4 ms)")
         self.joints = p("joints", ["joint3"], description="joint names in amplifier order (rig: joint3; "
-                        "PUMA: joint1..joint6, all with the Table II joint-3 parameters)")
+                        "PUMA: joint1..joint6, see robot)")
         friction = p("friction_compensation", True, description="Coulomb friction compensation (redesign)")
         cmd_timeout = p("command_timeout", 3.0, unit="periods", range=(1.0, 1e4),
                         description="age of the last valid command that trips the watchdog")
@@ -65,13 +65,24 @@ class TorqueServoNode(Node):
         if not self.joints or len(set(self.joints)) != len(self.joints) or \
                 not all(isinstance(j, str) and j for j in self.joints):
             raise ValueError(f"parameter 'joints': need unique non-empty names, got {self.joints!r}")
+        robot = p("robot", "rig", choices=("rig", "puma560"), description="rig: every joint gets the joint-3 "
+                  "(Table II) design; puma560: per-joint designs (torque_servo.full_arm), joints joint1..joint6, "
+                  "preset redesigned, 500 Hz or 1 kHz")
         if preset == "paper" and rate != 500.0:
             raise ValueError("preset 'paper' is eq (23) designed for 500 Hz: use rate:=500.0")
-        cfg = paper_config(delay) if preset == "paper" else redesigned_config(rate, delay)
-        cfg = cfg if friction else replace(cfg, friction_comp_nm=0.0)
         n = len(self.joints)
-        self.law = TorqueServoLaw(cfg, n)
-        self.g_s, self.gear = cfg.params.g_s, cfg.params.N            # eq (18) gain [V/N m], ratio N [-]
+        if robot == "puma560":
+            if tuple(self.joints) != PUMA560_JOINTS or preset != "redesigned" or rate not in (500.0, 1000.0):
+                raise ValueError(f"robot 'puma560' needs joints {list(PUMA560_JOINTS)}, preset 'redesigned' and "
+                                 f"rate 500 or 1000 Hz; got {self.joints!r}, {preset!r}, {rate!r}")
+            self.law = puma560_law(rate, delay, friction)
+            self.g_s = np.array([c.params.g_s for c in self.law.configs])    # eq (18) gains [V/N m]
+            self.gear = np.array([c.params.N for c in self.law.configs])     # gear ratios N [-]
+        else:
+            cfg = paper_config(delay) if preset == "paper" else redesigned_config(rate, delay)
+            cfg = cfg if friction else replace(cfg, friction_comp_nm=0.0)
+            self.law = TorqueServoLaw(cfg, n)
+            self.g_s, self.gear = cfg.params.g_s, cfg.params.N            # eq (18) gain [V/N m], ratio N [-]
         self.wd = TorqueWatchdog(WatchdogConfig(1.0 / rate, cmd_timeout, sensor_timeout or 3.0 / rate, ramp))
         self._index = {name: i for i, name in enumerate(self.joints)}
         self.tau_d, self.cons, self._u_ok = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n)

@@ -47,3 +47,22 @@ def redesigned_config(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY,
 def paper_config(delay_s: float = PAPER_DELAY) -> ServoConfig:
     """Eq (23) exactly as printed, in the error path, no feed-forward, 500 Hz."""
     return ServoConfig(computation_delay_s=delay_s)
+
+
+PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
+"""Joint names of the six-joint PUMA 560 in amplifier order."""
+
+
+def puma560_configs(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True) -> tuple:
+    """Per-joint ServoConfig of the flexible PUMA (torque_servo.full_arm): each joint's compensators
+    designed from its own drive data and the link inertia diag M(q_home), redesign structure."""
+    from torque_servo.full_arm import arm_configs  # local: full_arm imports this module
+
+    return arm_configs(rate_hz, delay_s, friction)
+
+
+def puma560_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True):
+    """The PUMA servo law (one TorqueServoLaw per joint behind the same call), 500 Hz or 1 kHz."""
+    from torque_servo.full_arm import PerJointServoLaw
+
+    return PerJointServoLaw(puma560_configs(rate_hz, delay_s, friction))

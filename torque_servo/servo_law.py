@@ -132,6 +132,15 @@ class TorqueServoLaw:
         self._fifo = deque([np.zeros(self.n)] * self.delay_periods)
         self.saturated = np.zeros(self.n, dtype=bool)
 
+    def preload(self, tau_desired, tau_measured) -> None:
+        """Bumpless start: fill every compensator's history as if it had been settled at these
+        desired / measured link torques [N.m] with zero output (e.g. a joint starting under gravity)."""
+        tau_d = validate_vector(tau_desired, self.n, "tau_desired")
+        tau_m = validate_vector(tau_measured, self.n, "tau_measured")
+        for j, pair in enumerate(self._comps):
+            for comp in pair:
+                comp.preload(self._g_s[j] * tau_d[j], self._g_s[j] * tau_m[j], 0.0)
+
     @property
     def active_constrained(self) -> np.ndarray:
         """Per joint, True if the constrained compensator is active [-]."""

@@ -1,0 +1,129 @@
+"""The torque servo on the full flexible PUMA (torque_servo.full_arm): per-joint designs stable at the
+workspace extremes, joint 3 meets the rig's Fig 9 thresholds with the other joints holding gravity
+torque, Fig 10 tracking with torque feedback beats the paper's 14 % and the open-loop amplifier."""
+import numpy as np
+import pytest
+
+from torque_servo import full_arm as fa
+from torque_servo.experiments import RESPONSE_FRACTION, response_ratio, step_metrics
+from torque_servo.servo_law import TorqueServoLaw
+
+
+@pytest.fixture(scope="module")
+def inertia():
+    return fa.workspace_inertia_range(n_samples=200)
+
+
+@pytest.fixture(scope="module")
+def law500():
+    return fa._LawFactory(fa.arm_configs(500.0))
+
+
+def test_inertia_range_brackets_home_and_others_free_is_lighter(inertia):
+    assert np.all(inertia.low > 0)
+    assert np.all(inertia.low <= inertia.nominal + 1e-12) and np.all(inertia.nominal <= inertia.high + 1e-12)
+    diag, free = fa.link_inertias(fa.plant_model(), inertia.q_low[0])
+    assert np.all(free <= diag + 1e-12)
+    # the shoulder sees a range, not one number: folded vs stretched arm differ by > 2x
+    assert inertia.high[0] / inertia.low[0] > 2.0
+
+
+def test_free_mode_of_joint3_matches_the_paper_fit():
+    drive = fa.puma_drives()[2]
+    wn, zeta = fa.free_mode(drive, 0.336)
+    assert wn == pytest.approx(258.0, rel=0.01)          # eq (22) denominator: 258.0 rad/s
+    assert 0.05 < zeta < 0.12                             # eq (19) alone: 0.06; the paper's fit: 0.1
+    p = fa.joint_actuator_params(drive, 0.336)
+    assert p.zeta_constrained == pytest.approx(0.1, abs=2e-3)
+    with pytest.raises(ValueError):
+        fa.free_mode(drive, float("nan"))
+
+
+@pytest.mark.parametrize("rate", [500.0, 1000.0])
+def test_per_joint_designs_stable_at_workspace_extremes(inertia, rate):
+    designs = fa.design_arm(rate, inertia=inertia.nominal)
+    rows = fa.check_arm_design(designs, inertia)
+    assert len(rows) == 6 * 4
+    for r in rows:
+        assert r.max_pole_radius < 1.0, r
+        assert r.gain_margin_db > 3.0 and r.phase_margin_deg > 15.0, r
+    # the wrist cannot use the second-order eq (20) model: designed on it, it is unstable on eq (19)
+    from dataclasses import replace
+
+    from torque_servo.design import closed_loop_poles, design_compensator, discrete_plant
+    p = designs[3].params
+    spec = replace(fa.free_spec(rate, 0, p), omega_n=300.0)
+    naive = design_compensator(p, "free", rate, designs[3].free.delay_s, spec).coeffs
+    plant = discrete_plant(p, "free", 1.0 / rate, designs[3].free.delay_s, "full")
+    assert np.max(np.abs(closed_loop_poles(plant, naive))) > 1.0
+
+
+def test_per_joint_law_equals_one_law_per_joint_and_refuses_bad_input():
+    cfgs = fa.arm_configs(500.0)
+    law = fa.PerJointServoLaw(cfgs, bumpless_start=False)
+    singles = [TorqueServoLaw(c, 1) for c in cfgs]
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        tau_d, tau_m, w = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
+        u = law(tau_d, tau_m, None, w)
+        ref = [s([tau_d[j]], [tau_m[j]], [False], [w[j]])[0] for j, s in enumerate(singles)]
+        np.testing.assert_allclose(u, ref)
+    with pytest.raises(ValueError):
+        law(np.zeros(5), np.zeros(6))
+    with pytest.raises(ValueError):
+        law(np.array([0, 0, np.nan, 0, 0, 0]), np.zeros(6))
+    with pytest.raises(ValueError):
+        fa.PerJointServoLaw([cfgs[0], fa.arm_configs(1000.0)[1]])
+
+
+def test_bumpless_start_holds_gravity_without_a_kick():
+    """Starting at q_home under gravity torque, the closed loop takes over without a kick; from the
+    zero compensator history joint 2 (35 N m of gravity) is kicked into saturation."""
+    q0 = fa.home_configuration()
+    hold = lambda k, q, g: (g, q0)  # noqa: E731
+    tr = fa.run_arm(fa.make_plant(), q0, 100, 0.002, fa.arm_law(500.0), hold)
+    assert np.max(np.abs(tr.u[:, 1])) < 10.0
+    # slow sag only: the sensor's position-dependent gain (8 % bow) biases the held torque
+    assert np.max(np.abs(tr.q[:, :3] - tr.q[0, :3])) < 0.02
+    cold = fa.PerJointServoLaw(fa.arm_configs(500.0), bumpless_start=False)
+    tr_cold = fa.run_arm(fa.make_plant(), q0, 100, 0.002, cold, hold)
+    assert np.max(np.abs(tr_cold.u[:, 1])) >= 9.99
+
+
+def test_joint3_square_wave_on_the_arm_meets_fig9_thresholds(law500):
+    half, amp = 0.25, 1.0  # the paper's half period: the slow link pole (f_l / I = 31 rad/s) needs it
+    y, tr = fa.square_wave_run(2, amp, law500, 0.002, half_period_s=half, n_half=4)
+    m = step_metrics(y, amp, half, 0.002)
+    assert m.rise_s <= 0.01
+    assert m.overshoot <= 0.30
+    assert m.steady_state_error <= 0.02
+    # the others held their gravity torque: the shoulder did not fall (it creeps up ~0.05 rad/s: the
+    # sensor's 8 % gain bow reads 3 % low at q2 = 45 deg, so the servo delivers ~1 N m above g)
+    assert np.max(np.abs(tr.q[:, 1] - tr.q[0, 1])) < 0.1
+    assert tr.q[-1, 1] - tr.q[0, 1] > -0.01
+    # open loop, the same 1 N m square wave does not get through the motor friction (Fig 9a)
+    y_ol, _ = fa.square_wave_run(2, amp, None, 0.002, half_period_s=half, n_half=4)
+    assert response_ratio(y_ol, amp, half, 0.002) < RESPONSE_FRACTION
+
+
+def test_fig10_on_the_arm_joint3_beats_the_paper_and_the_open_loop(law500):
+    with_tf, _ = fa.tracking_run(2, law500, 0.002, cycles=2)
+    without, _ = fa.tracking_run(2, None, 0.002, cycles=2)
+    assert with_tf.peak_error < fa.PAPER_FIG10_ERROR
+    assert with_tf.peak_error < 0.5 * without.peak_error
+
+
+def test_node_selects_per_joint_compensators_for_the_puma(domain_id):
+    from torque_servo.node import TorqueServoNode
+
+    joints = "[joint1,joint2,joint3,joint4,joint5,joint6]"
+    node = TorqueServoNode(["--ros-args", "-p", "robot:=puma560", "-p", f"joints:={joints}"])
+    try:
+        assert isinstance(node.law, fa.PerJointServoLaw)
+        assert node.gear[3] == pytest.approx(76.0364)
+        names = {c.free.name for c in node.law.configs}
+        assert len({tuple(c.free.num) for c in node.law.configs}) == 6 and names
+    finally:
+        node.destroy()
+    with pytest.raises(ValueError):
+        TorqueServoNode(["--ros-args", "-p", "robot:=puma560", "-p", "joints:=[joint1,joint2]"])
