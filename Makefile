@@ -34,6 +34,7 @@ docs: setup
 	$(PY) -m torque_servo.design > docs/experiments/torque_servo/design_report.txt
 	$(PY) -m torque_servo.experiments
 	$(PY) -m torque_servo.full_arm
+	$(PY) -m torque_servo.arm_graph
 
 # Reference recordings in bags/ (see bags/README.md).
 bags: setup

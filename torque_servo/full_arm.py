@@ -423,18 +423,23 @@ def make_plant(seed: int = 0):
     return Plant(PlantConfig(seed=seed))
 
 
-def run_arm(plant, q0, n_samples: int, period_s: float, law: PerJointServoLaw | None, command) -> ArmTrace:
+def run_arm(plant, q0, n_samples: int, period_s: float, law: PerJointServoLaw | None, command,
+            actuation_offset_s: float | None = None) -> ArmTrace:
     """Lockstep loop: per period the law reads the sensor sample of the end of the previous period,
     ``command(k, q_encoder, gravity)`` gives the desired torques (and the position reference), and
     U reaches the amplifiers after the law's fractional computation delay (previous U held).
 
     ``law=None`` is the open loop U = gamma_d / (N k_m g_a) of Fig 9(a) / Fig 10(a).
     ``command`` returns (tau_d [N.m], q_ref [rad]).
+    ``actuation_offset_s`` [s] overrides the law's fractional delay; 0 is the timing of sim_plant's
+    lockstep node, which applies U from t_k on (``torque_servo.arm_graph``).
     """
     out = plant.reset(q0)
     kmga_n = np.array([d.gear_ratio * d.torque_constant * d.amp_gain for d in plant.drives])
     u_max = np.array([d.amp_limit for d in plant.drives])
-    offset = law.actuation_offset_s if law else 0.0
+    offset = (law.actuation_offset_s if law else 0.0) if actuation_offset_s is None else actuation_offset_s
+    if not (np.isfinite(offset) and 0.0 <= offset < period_s):
+        raise ValueError(f"actuation_offset_s must be in [0, period_s), got {offset!r}")
     nv = plant.nv
     rec = {k: np.zeros((n_samples, nv)) for k in ("cmd", "grav", "meas", "u", "q", "ref")}
     y, q_enc, th_prev = out.torque_measured, out.position, out.motor_angle
@@ -483,10 +488,11 @@ motor below 80 rad/s."""
 
 
 def square_wave_run(joint: int, amplitude: float, law_factory, period_s: float, half_period_s: float = 0.25,
-                    n_half: int = 6, seed: int = 0, q0=None) -> tuple[np.ndarray, ArmTrace]:
+                    n_half: int = 6, seed: int = 0, q0=None,
+                    actuation_offset_s: float | None = None) -> tuple[np.ndarray, ArmTrace]:
     """Square wave of ``amplitude`` [N.m] on ``joint`` on top of its gravity torque, every other
     joint commanded its gravity torque g(q). Returns (square-wave part of the measured torque of
-    ``joint`` = tau_meas - g_cmd [N.m], trace)."""
+    ``joint`` = tau_meas - g_cmd [N.m], trace). ``actuation_offset_s``: see ``run_arm``."""
     from torque_servo.experiments import square_wave
 
     q0 = home_configuration() if q0 is None else q0
@@ -498,7 +504,7 @@ def square_wave_run(joint: int, amplitude: float, law_factory, period_s: float, 
         return tau, q0
 
     law = law_factory() if law_factory else None
-    tr = run_arm(make_plant(seed), q0, sq.size, period_s, law, command)
+    tr = run_arm(make_plant(seed), q0, sq.size, period_s, law, command, actuation_offset_s)
     return tr.tau_meas[:, joint] - tr.tau_gravity[:, joint], tr
 
 
