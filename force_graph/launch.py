@@ -132,14 +132,15 @@ class Graph:
                 raise LaunchError(f"node '{p.name}' exited with status {p.returncode}:\n"
                                   + "\n".join(p.lines[-20:]))
 
-    def wait(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
-        """Wait for ``predicate()`` with a timeout, failing early if a started process died."""
+    def wait(self, predicate: Callable[[], bool], timeout: float, what: str, poll_s: float = 0.02) -> None:
+        """Poll ``predicate()`` every ``poll_s`` until true; LaunchError after ``timeout`` s or as soon
+        as a started process has died (discovery state has no event to block on)."""
         deadline = time.monotonic() + timeout
         while not predicate():
             self.check_alive()
             if time.monotonic() > deadline:
                 raise LaunchError(f"timed out after {timeout:.1f} s waiting for {what}")
-            time.sleep(0.02)
+            time.sleep(poll_s)
 
     def wait_for_nodes(self, fq_names: list[str], timeout: float = 20.0) -> None:
         want = set(fq_names)
