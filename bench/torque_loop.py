@@ -1,6 +1,7 @@
 """The torque loop in the running graph, realtime mode: sim_plant + torque_servo + commander processes.
 
-For each control rate (500 Hz, 1 kHz, 2 kHz) starts sim_plant (rig_free, realtime, that control
+For each servo trigger (its own timer, or each sensor sample) and control rate (500 Hz, 1 kHz, 2 kHz)
+starts sim_plant (rig_free, realtime, that control
 period), torque_servo (realtime, redesign for that rate) and the square-wave commander (answers
 each /joint_states), lets it settle, measures for ``--seconds`` and prints:
 
@@ -33,7 +34,16 @@ from force_graph.node import Node  # noqa: E402
 from torque_servo.graph_experiment import _commander_argv  # noqa: E402
 
 
-def measure(domain: int, rate: float, seconds: float, settle: float = 1.5) -> dict:
+TRIGGERS = {
+    # the servo's own timer at the control rate, free-running against the plant's timer
+    "timer": {"mode": "realtime"},
+    # sample-triggered: one answer per torque-sensor sample as it arrives, with the latest command
+    # (the node's lockstep mode with no wait for the command), phase-locked to the plant's sampling
+    "sensor": {"mode": "lockstep", "lockstep_command_wait": 0.0},
+}
+
+
+def measure(domain: int, rate: float, seconds: float, settle: float = 1.5, trigger: str = "timer") -> dict:
     period = 1.0 / rate
     with Graph(domain, log=lambda name, line: None) as g, \
             Node("bench_probe", domain_id=domain, install_signal_handlers=False) as probe:
@@ -46,7 +56,7 @@ def measure(domain: int, rate: float, seconds: float, settle: float = 1.5) -> di
         probe.create_subscription("force_graph_msgs/msg/ActuatorCommand", "/actuator_command",
                                   lambda m: cmd_t.setdefault(stamp_to_ns(m.header.stamp), time.monotonic()),
                                   inline=True)
-        g.start("torque_servo", params={"mode": "realtime", "rate": rate, "diagnostics_period": 1.0})
+        g.start("torque_servo", params={**TRIGGERS[trigger], "rate": rate, "diagnostics_period": 1.0})
         g.start_command(_commander_argv("/", {"control_period": period}), "commander")
         g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=1, timeout=30)
         g.start("sim_plant", params={"mode": "realtime", "robot": "rig_free", "control_period": period,
@@ -71,18 +81,21 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="measurement window per rate [s]")
     ap.add_argument("--rates", type=float, nargs="+", default=[500.0, 1000.0, 2000.0], help="control rates [Hz]")
+    ap.add_argument("--triggers", nargs="+", choices=sorted(TRIGGERS), default=["timer", "sensor"],
+                    help="servo triggering: own timer, or each sensor sample")
     args = ap.parse_args()
     domain = int(os.environ.get("ROS_DOMAIN_ID", 150 + os.getpid() % 50))
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}  (domain {domain}, {os.cpu_count()} cores)")
-    head = (f"{'rate':>6} {'achieved':>9} {'jit p50':>8} {'jit p99':>8} {'overruns':>8} {'lat p50':>8} "
+    head = (f"{'trigger':>7} {'rate':>6} {'achieved':>9} {'jit p50':>8} {'jit p99':>8} {'overruns':>8} {'lat p50':>8} "
             f"{'lat p99':>8} {'e2e p50':>8} {'e2e p99':>8} {'answered':>8} {'missed':>6} {'reused':>6} "
             f"{'plant RTF':>9} {'stale':>6}")
     rows = []
-    for rate in args.rates:
-        r = measure(domain, rate, args.seconds)
+    for trigger in args.triggers:
+      for rate in args.rates:
+        r = measure(domain, rate, args.seconds, trigger=trigger)
         s, p = r["servo"], r["plant"]
         ms = lambda key: f"{float(s.get(key, 'nan')) * 1e3:8.3f}"
-        rows.append(f"{rate:6.0f} {float(s.get('rate_achieved_hz', 'nan')):9.1f} {ms('jitter_p50_s')} "
+        rows.append(f"{trigger:>7} {rate:6.0f} {float(s.get('rate_achieved_hz', 'nan')):9.1f} {ms('jitter_p50_s')} "
                     f"{ms('jitter_p99_s')} {s.get('overruns', '?'):>8} {ms('latency_p50_s')} {ms('latency_p99_s')} "
                     f"{r['e2e_p50_s'] * 1e3:8.3f} {r['e2e_p99_s'] * 1e3:8.3f} {r['answered']:8.1%} "
                     f"{s.get('missed_samples', '?'):>6} {s.get('reused_samples', '?'):>6} "
