@@ -167,7 +167,13 @@ class TorqueServoNode(Node):
 
     # ------------------------------------------------------------------ loop
     def _answer_ready(self, poll: bool = False) -> None:
-        """Lockstep: answer every complete sample, oldest first (a wall timeout forces one)."""
+        """Lockstep: answer every complete sample, oldest first (a wall timeout forces one).
+        With ``lockstep_command_wait:=0`` (sample-triggered against a realtime plant) only the
+        newest sample is answered: older ones are stale by then and counted as missed."""
+        if self.cmd_wait == 0 and len(self._pending) > 1:
+            for s in sorted(self._pending)[:-1]:
+                del self._pending[s]
+                self.diagnostics.count("missed_samples")
         while self._pending:
             s = min(self._pending)
             late = poll and time.monotonic() - self._pending[s][2] > self.cmd_wait
