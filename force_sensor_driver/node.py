@@ -6,6 +6,12 @@ In:  /sim/wrench (true wrench at the sensor, frame ``ft_sensor``), /joint_states
      SENSOR_DATA), /diagnostics (a counter per flag and per cause of bad input, CPU per set).
 A timer polls the sensor clock (node clock since start): a set whose START has come is acquired
 from the latest true wrench (sample-and-hold) and delivered once its 8th transfer has arrived.
+With ``use_sim_time`` the stream is deterministic: the sensor clock starts at the first /sim/wrench
+stamp, each set is acquired from the wrench valid at its START by header stamp (the latest with
+stamp <= START, from a short history), and a set whose wrench has not arrived yet (no stamp >= START
+received; /clock may overtake /sim/wrench) is deferred while the wrench stream is alive (a wrench
+arrived within ``SIM_DEFER_TIMEOUT`` of wall time), else held from what there is (counted:
+``deferred_sets``, ``deferral_expired``, ``wrench_out_of_order``).
 Bad input never yields a wrench: no / stale / NaN / wrong-frame true wrench (FLAG_INVALID_INPUT,
 the driver sees NaN counts), overload, duplicates. Before the first joint state there is no
 orientation: no wrench (``no_orientation``), and the start-up tare waits for it, as a tare records
@@ -23,7 +29,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from force_graph import qos
-from force_graph.clock import ns_to_stamp
+from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.models import puma560
 from force_graph.models.wrist_frames import WristFrames
 from force_graph.node import Node, main_wrapper
@@ -36,6 +42,12 @@ FLAG_BITS = {sgtoft.OVERLOAD: FLAG_OVERLOAD, sgtoft.SEQUENCE_GAP: FLAG_SEQUENCE_
              sgtoft.DUPLICATE: FLAG_DUPLICATE, sgtoft.OUT_OF_ORDER: FLAG_DUPLICATE}
 FRAMES = ["ft_sensor", "tool0", "base_link"]
 NAN8 = np.full(8, np.nan)
+HISTORY = 256
+"""Sim time: true wrenches kept by stamp (0.5 s of 500 Hz plant periods, far more than a set period)."""
+WRENCH_DEPTH = 100
+"""Reader depth of /sim/wrench: a busy spin must not lose a stamp (sim time would hold the wrong one)."""
+SIM_DEFER_TIMEOUT = 0.5
+"""Sim time: a set waits for its true wrench while one arrived within this wall time [s]."""
 #: (name, default, declaration keywords): the node's parameters, in one place.
 PARAMETERS = [
     ("preset", "paper", dict(choices=["paper", "modern"], description="paper: Lord 15-50 timing; modern: 1-7 kHz")),
@@ -94,7 +106,10 @@ class ForceSensorDriver(Node):
         self.tip = np.array([0.0, 0.0, -p.tool_tip_offset])  # sensor origin seen from tool0, tool0 axes [m]
         self.pose: tuple[np.ndarray, np.ndarray] | None = None
         self.wrench = None                 # latest true wrench (6,) [N, N m], or None
-        self.wrench_bad, self.wrench_rx_ns = "no_input", 0
+        self.wrench_bad, self.wrench_rx_ns, self.wrench_wall_ns = "no_input", 0, time.monotonic_ns()
+        self.sim, self.defer_ns = self.clock.sim, int(1e9 * SIM_DEFER_TIMEOUT)
+        self.history: collections.deque = collections.deque(maxlen=HISTORY)  # sim: (stamp_ns, w, bad)
+        self.deferred_seq = -1             # sim: sequence number of the set last counted as deferred
         self.t0_ns: int | None = None
         self.pending: collections.deque = collections.deque()
         self.cpu_ns = self.cpu_sets = 0
@@ -103,7 +118,8 @@ class ForceSensorDriver(Node):
 
         self.gauges_pub = self.create_publisher("force_graph_msgs/msg/StrainGauges", "/ft_sensor/gauges", qos.SENSOR_DATA)
         self.wrench_pub = self.create_publisher("geometry_msgs/msg/WrenchStamped", "/ft_sensor/wrench", qos.SENSOR_DATA)
-        self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", self.on_wrench)
+        self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", self.on_wrench,
+                                 qos.DEFAULT.replace(depth=WRENCH_DEPTH))
         self.create_subscription("sensor_msgs/msg/JointState", "/joint_states", self.on_joint_state)
         self.create_subscription("std_msgs/msg/Empty", "~/tare", self.on_tare)
         self.create_timer(p.poll_period, self.tick)
@@ -117,13 +133,38 @@ class ForceSensorDriver(Node):
     def on_wrench(self, msg) -> None:
         f, t = msg.wrench.force, msg.wrench.torque
         w = np.array([f.x, f.y, f.z, t.x, t.y, t.z])
-        self.wrench_rx_ns = self.now_ns()
+        self.wrench_rx_ns, self.wrench_wall_ns = self.now_ns(), time.monotonic_ns()
         bad = ("unknown_frame" if msg.header.frame_id != self.in_frame
                else "nan_input" if not np.all(np.isfinite(w)) else None)
         if bad:
             self.diagnostics.count(f"{bad}_msgs")
             self.get_logger().warn(f"/sim/wrench rejected: {bad} (frame_id {msg.header.frame_id!r})", throttle_s=2.0)
         self.wrench, self.wrench_bad = (None, bad) if bad else (w, None)
+        if self.sim:
+            stamp = stamp_to_ns(msg.header.stamp)
+            if self.history and stamp <= self.history[-1][0]:
+                self.diagnostics.count("wrench_out_of_order")  # duplicate or late: the stamp order rules
+                return
+            self.history.append((stamp, self.wrench, bad))
+            if self.t0_ns is None:
+                self.t0_ns = stamp  # sensor clock starts at the first true wrench (not at a tick)
+            self.tick()  # a deferred set may be waiting for exactly this wrench
+
+    def wrench_at(self, set_ns: int):
+        """Sim time: (wrench, bad) valid at set_ns (latest stamp <= set_ns), or None to defer."""
+        h = self.history
+        if not h or h[-1][0] < set_ns:  # the wrench for set_ns may still be on its way, unless the
+            if time.monotonic_ns() - self.wrench_wall_ns <= self.defer_ns:  # stream stalled (wall time:
+                return None                                                 # sim time may race ahead)
+            self.diagnostics.count("deferral_expired")  # give up waiting: hold what there is
+        while len(h) > 1 and h[1][0] <= set_ns:
+            h.popleft()  # sets only move forward: older wrenches are never needed again
+        if not h or h[0][0] > set_ns:
+            return None, "no_input"
+        stamp, w, bad = h[0]
+        if w is not None and self.timeout_ns and set_ns - stamp > self.timeout_ns:
+            return None, "stale_input"
+        return w, bad
 
     def on_joint_state(self, msg) -> None:
         try:  # names (any order) or, without names, the model's joint order
@@ -146,16 +187,25 @@ class ForceSensorDriver(Node):
     def tick(self) -> None:
         now = self.now_ns()
         if self.t0_ns is None:
-            if now == 0:
-                return  # sim clock not started
+            if now == 0 or self.sim:
+                return  # sim clock not started / under sim time the first true wrench starts it
             self.t0_ns = now
         c0, t = time.thread_time_ns(), (now - self.t0_ns) * 1e-9
         n = 0
         while self.stream.next_stamp() <= t:  # acquire: the sensor clock does not wait
-            if self.wrench is not None and self.timeout_ns and now - self.wrench_rx_ns > self.timeout_ns:
-                self.wrench, self.wrench_bad = None, "stale_input"
-            bad = self.wrench_bad
-            gset = self.stream.acquire(np.zeros(6) if bad else self.wrench)
+            if self.sim:
+                held = self.wrench_at(self.t0_ns + int(round(self.stream.next_stamp() * 1e9)))
+                if held is None:
+                    if self.deferred_seq != self.stream.seq:
+                        self.deferred_seq = self.stream.seq
+                        self.diagnostics.count("deferred_sets")
+                    break
+                w, bad = held
+            else:
+                if self.wrench is not None and self.timeout_ns and now - self.wrench_rx_ns > self.timeout_ns:
+                    self.wrench, self.wrench_bad = None, "stale_input"
+                w, bad = self.wrench, self.wrench_bad
+            gset = self.stream.acquire(np.zeros(6) if bad else w)
             self.pending.extend((s, bad) for s in self.faults.apply(gset))
         while self.pending and self.pending[0][0].transfer_times_s[-1] <= t:  # 8th transfer arrived
             self.deliver(*self.pending.popleft())

@@ -17,7 +17,7 @@ from force_graph.launch import node_argv
 from force_graph.models import puma560
 from force_graph.models.wrist_frames import WristFrames
 from force_graph.node import Node
-from force_sensor_driver import Decimator, LordStreamConfig, schedule_stats
+from force_sensor_driver import Decimator, LordStream, LordStreamConfig, schedule_stats
 from sim_plant.tool import ToolParams, sensor_wrench
 
 OVERLOAD, GAP, DUP, INVALID = 1, 2, 4, 8
@@ -219,3 +219,96 @@ def test_bad_parameters_refused(domain_id, ros, message):
     argv = node_argv("force_sensor_driver") + ["--ros-args", *ros]
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ----- sim time: the set stream is a pure function of the stamped inputs ----------------------------
+SIM_PERIOD_NS, SIM_STEPS, SIM_SEED = 2_000_000, 1000, 7
+SIM_TIP_FORCES = np.array([[0.0, 0.0, 0.0], [4.0, 0.0, -15.0], [0.0, -6.0, -30.0]])  # cycled per period [N]
+
+
+def sim_truth(k: int) -> np.ndarray:
+    """True wrench at plant time t_k = k * 2 ms: it changes every period (period k uses force k % 3)."""
+    return true_wrench(Q0, SIM_TIP_FORCES[k % 3])
+
+
+def expected_sim_gauges(t0_ns: int, last_ns: int, held_offset: int = 0) -> dict:
+    """The pure LordStream fed, set by set, the wrench of stamp <= set START (sample-and-hold by stamp).
+
+    held_offset=-1 gives what a driver using the previous period's wrench would have produced."""
+    stream = LordStream(LordStreamConfig(set_rate_hz=416.0, noise_force_n=0.1, seed=SIM_SEED))
+    out = {}
+    while True:
+        stamp = t0_ns + int(round(stream.next_stamp() * 1e9))
+        if stamp > last_ns:
+            return out
+        gset = stream.acquire(sim_truth(stamp // SIM_PERIOD_NS + held_offset))
+        out[gset.seq] = (stamp, gset.counts.tolist())
+
+
+def test_sim_time_gauges_are_repeatable_and_use_the_wrench_of_their_stamp(graph, domain_id):
+    """Two drivers under use_sim_time, fed one lockstep-like stream (per period: /joint_states,
+    /sim/wrench, then /clock, all stamped t_k; the wrench changes every period), give bit-identical
+    gauge sets, equal to the pure LordStream sampling the wrench of stamp <= each set's START."""
+    runs = {"/a": [], "/b": []}
+    with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        js_pub = probe.create_publisher("sensor_msgs/msg/JointState", "/joint_states")
+        w_pub = probe.create_publisher("geometry_msgs/msg/WrenchStamped", "/sim/wrench")
+        clk_pub = probe.create_publisher("rosgraph_msgs/msg/Clock", "/clock", qos.CLOCK)
+        diags = {}
+        probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: diags.update(
+            {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
+        for ns, store in runs.items():
+            probe.create_subscription("force_graph_msgs/msg/StrainGauges", f"{ns}/ft_sensor/gauges", store.append,
+                                      qos.SENSOR_DATA.replace(depth=1000))
+            graph.start("force_sensor_driver", namespace=ns, label=ns, remaps={
+                "/ft_sensor/gauges": f"{ns}/ft_sensor/gauges", "/ft_sensor/wrench": f"{ns}/ft_sensor/wrench"},
+                params={"use_sim_time": True, "seed": SIM_SEED, "diagnostics_period": 0.2})
+        matched = lambda: min(p.matched_count for p in (js_pub, w_pub, clk_pub)) >= 2  # noqa: E731
+        probe.spin(until=matched, timeout=20)
+        assert matched(), "drivers not matched"
+        k = [0]
+
+        def step():  # one plant period in the lockstep order, as fast as the probe's 1 ms timer
+            if k[0] >= SIM_STEPS:
+                return
+            k[0] += 1
+            t = k[0] * SIM_PERIOD_NS
+            js = js_pub.msg_type(name=list(WRIST.joint_names), position=Q0.tolist())
+            w = w_pub.msg_type()
+            w.header.frame_id = "ft_sensor"
+            f, tq = w.wrench.force, w.wrench.torque
+            f.x, f.y, f.z, tq.x, tq.y, tq.z = (float(v) for v in sim_truth(k[0]))
+            clk = clk_pub.msg_type()
+            for m in (js.header.stamp, w.header.stamp, clk.clock):
+                ns_to_stamp(t, m)
+            js_pub.publish(js)
+            w_pub.publish(w)
+            clk_pub.publish(clk)
+
+        probe.create_timer(0.001, step)
+        t_end = SIM_STEPS * SIM_PERIOD_NS
+        expected = expected_sim_gauges(SIM_PERIOD_NS, t_end)     # sensor clock starts at the first wrench
+        transfers = LordStream(LordStreamConfig(set_rate_hz=416.0, seed=SIM_SEED))
+        last_seq = -1
+        while transfers.next_stamp() * 1e9 + SIM_PERIOD_NS <= t_end:   # sets whose 8th transfer came by t_end
+            g = transfers.acquire(np.zeros(6))
+            if SIM_PERIOD_NS + g.transfer_times_s[-1] * 1e9 <= t_end:
+                last_seq = g.seq
+        done = lambda: k[0] >= SIM_STEPS and all(s and s[-1].sequence >= last_seq for s in runs.values())  # noqa
+        probe.spin(until=done, timeout=15)
+        graph.check_alive()
+        probe.spin(until=lambda: all(ns + "/force_sensor_driver" in diags for ns in runs), timeout=3)
+    assert done(), {ns: s[-1].sequence if s else None for ns, s in runs.items()}
+    got = {ns: {m.sequence: (stamp_to_ns(m.header.stamp), list(m.gauges), m.flags) for m in s}
+           for ns, s in runs.items()}
+    a, b = got["/a"], got["/b"]
+    assert min(len(a), len(b)) >= 0.98 * (last_seq + 1)          # best-effort topic: nearly all received
+    common = sorted(set(a) & set(b))
+    differ = [s for s in common if a[s] != b[s]]
+    assert not differ, (len(differ), differ[:5], diags)          # bit-identical runs
+    assert all(a[s][:2] == expected[s] for s in a)              # right stamp, right wrench, exact counts
+    previous = expected_sim_gauges(SIM_PERIOD_NS, t_end, held_offset=-1)
+    assert sum(previous[s][1] != expected[s][1] for s in expected) > 0.9 * len(expected)  # would be detected
+    for ns in runs:
+        d = diags[ns + "/force_sensor_driver"]
+        assert "deferral_expired" not in d and "stale_input" not in d and "invalid_input" not in d, d

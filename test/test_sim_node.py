@@ -8,12 +8,17 @@ import math
 import subprocess
 
 import numpy as np
+import pytest
 
 from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import node_argv
 from force_graph.node import Node
+from force_graph.models import puma560
+from force_graph.models.wrist_frames import WristFrames
 from sim_plant import Plant, PlantConfig
+from sim_plant.tool import ToolParams
+from sim_plant.transmission import puma560_drives
 
 PERIOD_NS = 2_000_000
 NAMES = [f"joint{i}" for i in range(1, 7)]
@@ -204,3 +209,72 @@ def test_bad_parameters_refused(domain_id):
         proc = subprocess.run(node_argv("sim_plant") + ["--ros-args", *ros], capture_output=True, text=True,
                               timeout=30)
         assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+
+
+CONTACT_GAP, CONTACT_K, PUSH_N, CONTACT_STEPS = 1e-3, 1e4, 20.0, 400
+
+
+def test_contact_force_and_sensor_wrench_at_rest_on_a_plane(graph, domain_id):
+    """Lockstep PUMA with a plane 1 mm below the tool tip at q_home, pushed down by a probe controller
+    (gravity-compensating volts + J^T f with f = 20 N down, from the pure Plant API): at rest /sim/contact
+    reports contact with F_n = k p, and /sim/wrench (ft_sensor axes) = contact force + tool weight."""
+    plant = Plant(PlantConfig())
+    q0 = plant.config.robot.q_home
+    plane_z = float(plant.tool_tip_position()[2]) - CONTACT_GAP           # just below the tip at start
+    volt_per_nm = np.array([1.0 / (d.gear_ratio * d.torque_constant * d.amp_gain) for d in puma560_drives()])
+    f_push = np.array([0.0, 0.0, -PUSH_N])                                 # force on the plane [N], world
+    assert np.allclose(plant.gravity_comp_voltage(q0), volt_per_nm * plant.gravity_torque(q0))
+    states, contacts, wrenches = [], {}, {}
+    with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        pub = probe.create_publisher("force_graph_msgs/msg/ActuatorCommand", "/actuator_command")
+
+        def answer(js):                                # one command per state, stamped with its stamp
+            states.append(js)
+            q = np.array(js.position)
+            u = plant.gravity_comp_voltage(q) + volt_per_nm * (plant.contact_jacobian(q).T @ f_push)
+            cmd = pub.msg_type(name=list(js.name), voltage=u.tolist(), sequence=len(states))
+            cmd.header.stamp = js.header.stamp
+            pub.publish(cmd)
+
+        probe.create_subscription("sensor_msgs/msg/JointState", "/joint_states", answer,
+                                  qos.DEFAULT.replace(depth=100))
+        by_stamp = lambda store: (lambda m: store.__setitem__(stamp_to_ns(m.header.stamp), m))  # noqa: E731
+        probe.create_subscription("force_graph_msgs/msg/ContactState", "/sim/contact", by_stamp(contacts),
+                                  qos.DEFAULT.replace(depth=100))
+        probe.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", by_stamp(wrenches),
+                                  qos.DEFAULT.replace(depth=100))
+        graph.start("sim_plant", params={"mode": "lockstep", "lockstep_timeout": 60.0, "contact.enabled": True,
+                                         "contact.height": plane_z, "contact.stiffness": CONTACT_K})
+        done = lambda: len(states) > CONTACT_STEPS and len(contacts) > CONTACT_STEPS  # noqa: E731
+        probe.spin(until=done, timeout=20)
+        graph.check_alive()
+        assert done(), (len(states), len(contacts))
+    first, last = contacts[0], contacts[CONTACT_STEPS * PERIOD_NS]
+    assert not first.in_contact and first.normal_force == 0.0              # starts 1 mm above the plane
+    assert last.in_contact and last.surface == "plane" and last.header.frame_id == "world"
+    assert (last.normal.x, last.normal.y, last.normal.z) == (0.0, 0.0, 1.0)
+    # at rest: the last 50 periods agree within 0.1 %, and F_n = k p within 0.5 % (damping c v_n negligible)
+    tail = [contacts[k * PERIOD_NS] for k in range(CONTACT_STEPS - 50, CONTACT_STEPS + 1)]
+    fn = np.array([c.normal_force for c in tail])
+    assert np.ptp(fn) < 1e-3 * fn.mean(), fn
+    assert 0.8 * PUSH_N < last.normal_force < 1.05 * PUSH_N              # drive friction takes a little
+    assert last.normal_force == pytest.approx(CONTACT_K * last.penetration, rel=5e-3)
+    assert last.point.z == pytest.approx(plane_z - last.penetration, abs=1e-9)
+    # /sim/wrench at t_N in ft_sensor axes: R^T (m_e g + F_c) and its moments about the sensor origin,
+    # R from the pure wrist frames at the published angles; F_c = F_n z at rest (no friction)
+    st = next(s for s in states if stamp_to_ns(s.header.stamp) == CONTACT_STEPS * PERIOD_NS)
+    wrist, tool = WristFrames(puma560(with_motor_inertia=False)), ToolParams()
+    # link angles = encoder angle - shaft twist gamma / (N^2 k_s), gamma from the joint torque sensors
+    q_link = np.array(st.position) - np.array(st.effort) / np.array([d.gear_ratio**2 * d.shaft_stiffness
+                                                                     for d in puma560_drives()])
+    r, _ = wrist.sensor_pose(q_link)
+    weight, f_c = r.T @ (tool.mass * wrist.gravity), r.T @ np.array([0.0, 0.0, last.normal_force])
+    force = weight + f_c
+    torque = np.cross([0.0, 0.0, tool.com_offset], weight) + np.cross([0.0, 0.0, tool.tip_offset], f_c)
+    m = wrenches[CONTACT_STEPS * PERIOD_NS]
+    assert m.header.frame_id == "ft_sensor"
+    got_f = np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])
+    got_t = np.array([m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z])
+    assert np.abs(got_f - force).max() < 0.01, (got_f, force)            # N (twist from noisy torque sensors)
+    assert np.abs(got_t - torque).max() < 5e-4, (got_t, torque)          # N m
+    assert np.linalg.norm(got_f - weight) > 0.8 * PUSH_N                 # the contact is in the wrench
