@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>ROS 2 node graph for distributed robot force control: F/T sensor driver, joint-torque servo,
     operational-space / hybrid motion-force controller and a simulated PUMA 560, on Cyclone DDS.</description>
-  <maintainer email="force-graph@localhost">force_graph maintainers</maintainer>
+  <maintainer email="force-graph@example.com">force_graph maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>

@@ -30,7 +30,7 @@ setup(
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="force_graph maintainers",
-    maintainer_email="force-graph@localhost",
+    maintainer_email="force-graph@example.com",
     description="ROS 2 node graph for distributed robot force control on Cyclone DDS",
     license="Apache-2.0",
     entry_points={"console_scripts": [f"{name} = {target}" for name, target in EXECUTABLES.items()]},

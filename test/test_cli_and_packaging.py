@@ -99,6 +99,12 @@ def test_loopback_config_applied_by_default():
 def test_colcon_build_installs_executables(tmp_path):
     colcon = shutil.which("colcon", path=str(Path(sys.executable).parent))  # from requirements.txt
     assert colcon, "colcon (colcon-common-extensions, colcon-ros) is part of `make setup`"
+    listed = subprocess.run([colcon, "--log-base", str(tmp_path / "log"), "list", "--base-paths", str(ROOT),
+                             str(ROOT / "msg_defs")], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    # both manifests parse as ROS packages (a bad manifest would make colcon fall back to plain python)
+    assert "force_graph\t" in listed.stdout and "(ros.ament_python)" in listed.stdout, listed.stdout + listed.stderr
+    assert "force_graph_msgs\t" in listed.stdout and "(ros.ament_cmake)" in listed.stdout
+    assert "WARNING" not in listed.stderr, listed.stderr
     out = subprocess.run([colcon, "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(ROOT),
                           "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
