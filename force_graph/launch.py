@@ -59,8 +59,9 @@ class NodeProcess:
 def node_argv(executable: str, params: dict | None = None, remaps: dict | None = None,
               params_file: str | None = None, name: str | None = None, namespace: str | None = None,
               extra: list[str] | None = None) -> list[str]:
-    """Command line for a registered node (run through this Python) or an arbitrary command list."""
-    target = registry.NODES.get(executable)
+    """Command line running a node with this Python: a registered executable name, or any
+    ``"module:function"`` entry point taking argv (e.g. an experiment's helper node)."""
+    target = registry.NODES.get(executable) or (executable if ":" in executable else None)
     if target is None:
         raise LaunchError(f"unknown node executable '{executable}' (known: {', '.join(sorted(registry.NODES))})")
     module, func = target.split(":")

@@ -27,17 +27,15 @@ import json
 import os
 import shutil
 import signal
-import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
-from force_graph.launch import Graph, fgraph_argv
+from force_graph.launch import Graph, fgraph_argv, node_argv
 from force_graph.node import Node, main_wrapper
 from torque_servo.actuator_model import ActuatorParams
 from torque_servo.experiments import PAPER_FIG9, fig9_metrics, step_metrics
@@ -103,11 +101,7 @@ def commander_main(argv=None) -> int:
 
 def _commander_argv(namespace: str, params: dict, module: str = "torque_servo.graph_experiment") -> list[str]:
     """Command line running ``module.commander_main`` in namespace ``namespace`` with ``params`` (-p)."""
-    dump = lambda v: yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip()
-    ros = [x for k, v in params.items() for x in ("-p", f"{k}:={dump(v)}")]
-    ros += ["-r", f"__ns:={namespace}"] if namespace else []
-    return [sys.executable, "-c", f"import sys; from {module} import commander_main as m; "
-            "sys.exit(m(sys.argv[1:]))", "--ros-args", *ros]
+    return node_argv(f"{module}:commander_main", params=params, namespace=namespace or None)
 
 
 class _Collector:
