@@ -47,7 +47,6 @@ def _report(name: str, wall: float, sim_s: float, rate_hz: float) -> None:
 def _graph(args, u_gc: np.ndarray) -> None:
     """sim_plant as a process: lockstep against a responder, then realtime."""
     from force_graph import qos
-    from force_graph.clock import ns_to_stamp
     from force_graph.launch import Graph
     from force_graph.node import Node
 

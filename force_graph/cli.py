@@ -175,8 +175,6 @@ def cmd_topic_hz(args) -> int:
     stamps: list[float] = []
     node.create_subscription(typ, topic, lambda data: stamps.append(time.monotonic()), profile, raw=True,
                              inline=True)
-    last_print = [time.monotonic()]
-
     def report():
         window = np.diff(np.array(stamps[-(args.window + 1):])) if len(stamps) > 1 else np.array([])
         if window.size:

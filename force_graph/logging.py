@@ -6,7 +6,6 @@ import sys
 import threading
 import time
 
-from . import msgs
 from .clock import ns_to_stamp
 
 LEVELS = {"DEBUG": 10, "INFO": 20, "WARN": 30, "WARNING": 30, "ERROR": 40, "FATAL": 50}

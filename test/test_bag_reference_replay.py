@@ -3,8 +3,6 @@
 
 from pathlib import Path
 
-import pytest
-
 from force_graph import bag, qos
 from force_graph.clock import stamp_to_ns
 from force_graph.launch import fgraph_argv

@@ -2,12 +2,11 @@
 
 import signal
 import subprocess
-import sys
 
 import pytest
 
 from force_graph import qos
-from force_graph.launch import Graph, LaunchError, node_argv, run_fgraph
+from force_graph.launch import LaunchError, node_argv, run_fgraph
 from force_graph.node import Node
 
 

@@ -11,7 +11,7 @@ frame, so its inertia is moved by X_i; joint i+1 is placed at X_i.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
