@@ -135,7 +135,7 @@ class Publisher:
         self.topic_name = node.resolve_topic(topic)
         self.qos = profile
         self._topic = node._dds_topic(self.msg_type, self.topic_name)
-        self.writer = DataWriter(node.participant, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)))
+        self.writer = DataWriter(node._writers_parent, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)))
         self.published = 0
 
     def publish(self, msg) -> None:
@@ -181,7 +181,7 @@ class Subscription:
         live = self.waitset and node._waitset_live
         self._listener = Listener(on_requested_deadline_missed=self._on_deadline) if live else \
             Listener(on_data_available=self._on_data, on_requested_deadline_missed=self._on_deadline)
-        self.reader = DataReader(node.participant, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)),
+        self.reader = DataReader(node._readers_parent, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)),
                                  listener=self._listener)
         self._take_args = (self.reader._ref, _ANY, TAKE_BATCH)
         if self.waitset:
@@ -266,7 +266,8 @@ class Node:
     def __init__(self, name: str, namespace: str = "", *, domain_id: int | None = None,
                  args: list[str] | None = None, parameter_overrides: dict[str, Any] | None = None,
                  install_signal_handlers: bool = True, parameter_services: bool = True,
-                 executor: str | None = None):
+                 executor: str | None = None, partition: str | None = None):
+        """``partition``: DDS partition of every endpoint (None: ``$FG_PARTITION``, '' the default)."""
         self.executor = default_executor() if executor is None else executor
         if self.executor not in EXECUTORS:
             raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got '{self.executor}'")
@@ -302,7 +303,9 @@ class Node:
         self._on_set_parameters: list[Callable] = []
 
         # rmw_cyclonedds announces the security enclave in the participant's USER_DATA
+        self.partition = qos_mod.partition_name(partition)       # '' = the default partition (ROS 2's)
         self.participant = DomainParticipant(self.domain_id, qos=Qos(Policy.Userdata(b"enclave=/;")))
+        self._writers_parent, self._readers_parent = qos_mod.partition_parents(self.participant, self.partition)
         self._ws = self._guard = 0
         self._ws_subs: dict[int, Subscription] = {}  # read condition handle -> subscription
         self._ws_pending: list[Subscription] = []     # still on the listener until the first spin
@@ -316,6 +319,9 @@ class Node:
             if self._ws < 0 or self._guard < 0 or c.waitset_attach(self._ws, self._guard, 0) < 0:
                 raise RuntimeError(f"cannot create the wait-set executor ({self._ws}, {self._guard})")
         self.logger = Logger(self.fully_qualified_name, level=self.ros_args.log_level or "INFO")
+        if self.partition:
+            self.logger.info(f"DDS partition '{self.partition}' ({qos_mod.ENV_PARTITION}): "
+                             "invisible to ROS 2 tools, which use the default partition")
         self.diagnostics = Diagnostics(self)
         use_sim_time = self.declare_parameter("use_sim_time", False, description="take time from /clock")
         self.clock: Clock = SimClock() if use_sim_time else Clock()

@@ -235,3 +235,34 @@ def by_name(name: str) -> QosProfile:
         return PROFILES[name]
     except KeyError:
         raise ValueError(f"unknown QoS profile '{name}' (known: {', '.join(PROFILES)})") from None
+
+
+# ----- DDS partitions (opt-in command isolation, issue 17) ------------------------------------------
+ENV_PARTITION = "FG_PARTITION"
+"""Environment variable naming the DDS partition of every publisher and subscriber of a node."""
+_PARTITION_WILDCARDS = "*?[]\\"
+
+
+def partition_name(value: str | None = None) -> str:
+    """The DDS partition a node's endpoints join: ``value``, else ``$FG_PARTITION``; '' (unset) is the
+    default partition, the one ROS 2 (rmw_cyclonedds) uses.  Wildcards are refused: a pattern would
+    match other graphs' partitions, which is what a partition is there to prevent."""
+    import os
+    name = os.environ.get(ENV_PARTITION, "") if value is None else value
+    if not isinstance(name, str) or not name.isprintable() or any(c in name for c in _PARTITION_WILDCARDS):
+        raise ValueError(f"{ENV_PARTITION}: a DDS partition name without wildcards ({_PARTITION_WILDCARDS}), "
+                         f"got {name!r}")
+    return name
+
+
+def partition_parents(participant, name: str) -> tuple:
+    """(writer parent, reader parent) for a node: a Cyclone Publisher and Subscriber whose PARTITION
+    QoS is ``[name]``, or the participant itself twice for '' (the default partition).  A writer and
+    a reader match only when their partitions do: nodes in different partitions on one domain
+    exchange no data (services and parameters included); ros2 tools see none of a partitioned graph."""
+    if not name:
+        return participant, participant
+    from cyclonedds.pub import Publisher
+    from cyclonedds.sub import Subscriber
+    q = Qos(Policy.Partition([name]))
+    return Publisher(participant, qos=q), Subscriber(participant, qos=q)

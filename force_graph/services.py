@@ -205,11 +205,11 @@ class _Endpoints:
         rep_t = node._dds_topic(wire_class(f"{self.srv_type}_Response"), reply_topic(self.service_name))
         self._listener = Listener(on_data_available=self._on_data)
         if is_service:
-            self.writer = DataWriter(node.participant, rep_t, qos=dds_qos)
-            self.reader = DataReader(node.participant, req_t, qos=dds_qos, listener=self._listener)
+            self.writer = DataWriter(node._writers_parent, rep_t, qos=dds_qos)   # the node's partition
+            self.reader = DataReader(node._readers_parent, req_t, qos=dds_qos, listener=self._listener)
         else:
-            self.writer = DataWriter(node.participant, req_t, qos=dds_qos)
-            self.reader = DataReader(node.participant, rep_t, qos=dds_qos, listener=self._listener)
+            self.writer = DataWriter(node._writers_parent, req_t, qos=dds_qos)
+            self.reader = DataReader(node._readers_parent, rep_t, qos=dds_qos, listener=self._listener)
 
     def _on_data(self, reader) -> None:  # Cyclone's listener thread
         try:
