@@ -7,11 +7,15 @@ import numpy as np
 
 from force_graph.clock import stamp_to_ns
 from opspace_controller.coeff_msg import from_msg
-from opspace_controller.force_law import STRATEGIES
+from opspace_controller.force_law import STRATEGIES, STRATEGY_POSITION, make_force_law
 from opspace_controller.inputs import pose_from_msg, wrench_to_base, wrench_vector
+from opspace_controller.schema import strategy_options
 from opspace_controller.task import TaskGains, TaskSelection, gains_from_msg
 
 GAIN_KEYS = ("kp", "kv", "kf_p", "kf_i", "kv_f")
+LAW_KEYS = ("strategy", "explicit_force_law", "kf_d", "force_filter", "impact_kf_p", "impact_control_time",
+            "impact_blend_time")
+"""Parameters that rebuild the force law (bumpless, servo.set_force_law)."""
 
 
 class CommandInputs:
@@ -29,7 +33,20 @@ class CommandInputs:
                 g[x.name] = np.asarray(x.value, dtype=float)
             setattr(self.p, x.name, x.value)
         if any(x.name in GAIN_KEYS for x in params):
-            self.servo.set_task(self._now(), self.servo.selection, TaskGains(**g))
+            self.servo.set_task(self._now(), self.servo.selection, TaskGains(**g), *self._switch)
+        if any(x.name in LAW_KEYS for x in params):
+            self._use_strategy(int(self.p.strategy), self.servo.selection, self.servo.gains, *self._switch)
+
+    def _use_strategy(self, strategy: int, sel: TaskSelection, g: TaskGains, on: float, off: float) -> None:
+        """Switch to TaskSpec ``strategy`` with selection ``sel``, gains ``g`` and switching thresholds
+        [N] (position strategy: every axis motion-controlled).  Bumpless (servo.set_force_law)."""
+        if strategy == STRATEGY_POSITION:
+            sel = TaskSelection(sel.S_f, np.ones(3, dtype=bool), sel.S_tau, np.ones(3, dtype=bool))
+        self.servo.set_task(self._now(), sel, g, on, off)
+        self.servo.set_force_law(self._now(), make_force_law(strategy, g.kf_p, g.kf_i, self.p.i_limit,
+                                                             strategy_options(self.p)))
+        self._strategy, self._switch = strategy, (on, off)
+        self._force_task = not (all(sel.sigma_f) and all(sel.sigma_tau))
 
     # ------------------------------------------------------------------ inputs
 
@@ -93,12 +110,20 @@ class CommandInputs:
             if msg.header.frame_id not in ("base_link", ""):
                 raise ValueError(f"frame {msg.header.frame_id!r}")
             sel, g = TaskSelection.from_msg(msg), gains_from_msg(msg)
+            on, off = float(msg.switch_on_force), float(msg.switch_off_force)
+            if not (np.isfinite(on) and np.isfinite(off) and on >= 0 and off >= 0 and (off < on or on == off == 0)):
+                raise ValueError(f"switching thresholds need 0 <= switch_off_force < switch_on_force (or both 0), "
+                                 f"got {on}, {off}")
         except ValueError as exc:
             return self._refuse("task_spec", f"task spec: {exc}")
         if msg.strategy != self._strategy:
-            self.servo.force_law = STRATEGIES[msg.strategy](g.kf_p, g.kf_i, self.p.i_limit)
-            self._strategy = msg.strategy
-        self.servo.set_task(self._now(), sel, g)
-        self._force_task = not (all(sel.sigma_f) and all(sel.sigma_tau))
+            self._use_strategy(int(msg.strategy), sel, g, on, off)
+            self.p.strategy = int(msg.strategy)
+        else:
+            if msg.strategy == STRATEGY_POSITION:
+                sel = TaskSelection(sel.S_f, np.ones(3, dtype=bool), sel.S_tau, np.ones(3, dtype=bool))
+            self.servo.set_task(self._now(), sel, g, on, off)
+            self._switch = (on, off)
+            self._force_task = not (all(sel.sigma_f) and all(sel.sigma_tau))
 
     # ------------------------------------------------------------------ loop

@@ -8,6 +8,9 @@ Consumes  joint_states             sensor_msgs/JointState  q [rad]; qd by eq. (2
           opspace/pose_command     geometry_msgs/PoseStamped (base_link): the goal
 Produces  joint_torque_command     force_graph_msgs/JointTorqueCommand (for torque_servo)
           opspace/state            force_graph_msgs/OpspaceState, one per servo period; /diagnostics
+The force law F*_a is TaskSpec.strategy's (opspace_controller.force_law: 0 Khatib's PI, 1 explicit force,
+2 impedance, 3 position, 4 impact control of Volpe & Khosla 1993), or the ``strategy`` parameter's until
+a TaskSpec arrives; a change of law is bumpless (preload + blend over ``blend_time``).
 realtime: a timer at ``rate`` runs the servo on the latest joint state.
 lockstep (opspace_controller.lockstep): every joint_states sample t_k gets one JointTorqueCommand
 stamped t_k -- a new one on the samples crossing the 1/rate grid, the held one in between -- once
@@ -35,8 +38,6 @@ from opspace_controller.state_msg import fill_state
 from opspace_controller.servo import PHASE_FAULT, PHASE_FORCE, PHASE_IMPACT, OpspaceServo, VelocityEstimator
 from opspace_controller.task import TaskSelection
 
-STRATEGY_HYBRID = 0
-"""TaskSpec.STRATEGY_HYBRID: the unified law with the PI force law (the one served here)."""
 
 
 class OpspaceControllerNode(CommandInputs, Node):
@@ -56,7 +57,9 @@ class OpspaceControllerNode(CommandInputs, Node):
         self.grid, self.cgrid = Grid(int(round(1e9 / p.rate))), Grid(int(round(1e9 / p.coefficients_rate)))
         self.wrenches, self.coeffs = WrenchBuffer(), {}
         self._pending, self._latest, self._tau, self._schedule = deque(), None, None, []
-        self._force_task, self._strategy = bool(p.force_axes), STRATEGY_HYBRID
+        self._force_task, self._strategy, self._switch = bool(p.force_axes), 0, (0.0, 0.0)
+        if p.strategy:
+            self._use_strategy(p.strategy, self.servo.selection, self.servo.gains, 0.0, 0.0)
         self._wrench_from = int(round(p.lockstep_wrench_from * 1e9))
         self.pub = self.create_publisher("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
                                          qos.COMMANDS)

@@ -5,6 +5,7 @@ import numpy as np
 
 from force_graph.params import Check, ParameterDecl as P, ParameterSchema
 from opspace_controller.coeff_msg import ROBOTS
+from opspace_controller.force_law import EXPLICIT_FORCE_LAWS, STRATEGIES, StrategyOptions
 from opspace_controller.servo import ServoConfig
 from opspace_controller.task import TaskGains
 
@@ -62,6 +63,21 @@ SCHEMA = ParameterSchema(
     P("kv_impact", 60.0, unit="1/s", range=(0.0, 1e4), description="damping during the impact transition"),
     P("approach_speed", 0.0, unit="m/s", range=(0.0, 1.0), description="free motion along the force command"),
     P("i_limit", 50.0, unit="N", range=(0.0, 1e4), description="clamp of the force integral"),
+    P("strategy", 0, choices=tuple(STRATEGIES), dynamic=True, description="TaskSpec STRATEGY_* in use until a "
+      "TaskSpec sets it: 0 hybrid (PI), 1 explicit force, 2 impedance, 3 position, 4 impact control"),
+    P("explicit_force_law", "integral", choices=EXPLICIT_FORCE_LAWS, dynamic=True, description="the law of "
+      "strategy 1 (Volpe & Khosla 1993 eqs (1)-(6))"),
+    P("kf_d", 0.01, unit="s", range=(0.0, 10.0), dynamic=True, description="derivative force gain K_fd, eqs (4)-(5)"),
+    P("force_filter", 10.0, unit="rad/s", range=(0.1, 1e4), dynamic=True, description="force low-pass pole a, "
+      "eqs (5)-(6)"),
+    P("impact_kf_p", -0.5, range=(-0.99, -0.01), dynamic=True, description="impact control: negative P gain "
+      "(sec. 6.5)"),
+    P("impact_control_time", 0.15, unit="s", range=(0.001, 5.0), dynamic=True, description="impact control: "
+      "impact phase (Fig 15: 0.15 s)"),
+    P("impact_blend_time", 0.15, unit="s", range=(0.0, 5.0), dynamic=True, description="impact control: blend to "
+      "integral control (Fig 15: 0.15 s)"),
+    P("switch_rate", 150.0, unit="Hz", range=(1.0, 1e4), description="hybrid switch evaluation rate (sec. 6.4: "
+      "150 Hz), for TaskSpecs with switch_on_force / switch_off_force"),
     P("singular_posture", 1.0, range=(-1.0, 1.0), choices=(-1.0, 1.0), description="sign of s(q) to leave a "
       "singularity with"),
     P("singularity_threshold", 0.02, unit="m/rad", range=(0.0, 10.0), description="s0 (as dynamics_coefficients)"),
@@ -96,7 +112,14 @@ def servo_config(p, n: int) -> ServoConfig:
         workspace_hi=np.array(p.workspace_hi), blend_time=p.blend_time, coefficients_max_age=p.coefficients_max_age,
         wrench_max_age=p.wrench_max_age, hold_damping=p.hold_damping, contact_force=p.contact_force,
         impact_time=p.impact_time, kv_impact=p.kv_impact, approach_speed=p.approach_speed, i_limit=p.i_limit,
-        singular_posture=p.singular_posture)
+        singular_posture=p.singular_posture, switch_rate=p.switch_rate)
+
+
+def strategy_options(p) -> StrategyOptions:
+    """The Volpe & Khosla laws' settings from the declared values."""
+    return StrategyOptions(explicit_force_law=p.explicit_force_law, kf_d=p.kf_d, force_filter=p.force_filter,
+                           impact_kf_p=p.impact_kf_p, impact_time=p.impact_control_time,
+                           impact_blend=p.impact_blend_time, contact_force=p.contact_force)
 
 
 def gains(p) -> TaskGains:

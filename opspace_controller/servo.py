@@ -10,7 +10,13 @@ Behaviour beyond the law (each documented, each tested):
   ``blend_time`` (no torque jump);  the commanded force also obeys ``force_rate_max``;
 - impact transition, eq. (48): in force-controlled directions the arm approaches at
   ``approach_speed``; on first contact (|f| along Omega~ above ``contact_force``) pure dissipation
-  F_a = Lambda Omega~ F*_s (with ``kv_impact``) for ``impact_time``, then the force law;
+  F_a = Lambda Omega~ F*_s (with ``kv_impact``) for ``impact_time``, then the force law (a force law
+  with ``handles_impact``, Volpe & Khosla's impact control, runs its own sequence instead);
+- hybrid switching (Volpe & Khosla 1993 sec. 6.4): a TaskSpec with switch_on_force > 0 enters force
+  control above it and, with switch_off_force > 0, leaves it below that (hysteresis, evaluated at
+  ``switch_rate``); without, contact is entered once above ``contact_force`` (unidirectional);
+- a new force law (TaskSpec.strategy) takes over bumplessly: preloaded with the old law's output and
+  blended with it over ``blend_time`` (``set_force_law``);
 - singular neighbourhood (sec. VIII, coefficients with rank < m): Lambda / Jbar act in the
   well-conditioned subspace; the motion along the singular direction is controlled through s(q)
   with null-space joint forces: into the singularity (s -> 0) when the goal lies on that side,
@@ -29,6 +35,7 @@ import pinocchio as pin
 
 from opspace_controller.dynamics import LWA, Coefficients, DynamicsCoefficientsLaw, velocity_term
 from opspace_controller.force_law import PIForceLaw
+from opspace_controller.strategies.hybrid import HybridSwitch
 from opspace_controller.law import (hold_torque, limit_torque, limit_wrench, motion_command,
                                     nullspace_torque, rate_limit, unified_torque, workspace_clip)
 from opspace_controller.strategies.base import StrategyReference, StrategyState
@@ -117,6 +124,8 @@ class ServoConfig:
     """Free motion in force-controlled directions: approach speed along the commanded force [m/s]."""
     i_limit: float = 50.0
     """Clamp of the force integral [N, N m]."""
+    switch_rate: float = 150.0
+    """Rate the bidirectional hybrid switch is evaluated at [Hz] (Volpe & Khosla 1993 sec. 6.4: 150 Hz)."""
     singular_posture: float = 1.0
     """Sign (+1 / -1) of s(q) to leave a singularity with (sec. VIII: the posture)."""
     k_s: tuple = (400.0, 40.0)
@@ -161,6 +170,10 @@ class OpspaceServo:
         self._omegas = self._sel.omegas()
         self._omegas_old = self._omegas
         self.force_law.set_gains(self._gains.kf_p, self._gains.kf_i)
+        self.force_law.set_axes(~np.concatenate([self._sel.sigma_f, self._sel.sigma_tau]))
+        self._law_old, self._law_t = None, -np.inf     # the law being replaced, and when (set_force_law)
+        self._last_fa: tuple | None = None              # (state, ref, wrench) of the last force-law call
+        self.switch: HybridSwitch | None = None         # bidirectional hybrid switch (set_task)
         self._f_d = np.zeros(6)                     # target force (base axes)
         self._f_ref = np.zeros(6)                   # rate-limited, blended force reference
         self._goal: tuple | None = None             # (p [m], R) target
@@ -174,14 +187,37 @@ class OpspaceServo:
         self.fault = ""                             # set by the caller (bad input) -> hold
 
     # ------------------------------------------------------------------ commands
-    def set_task(self, t: float, selection: TaskSelection, gains: TaskGains) -> None:
-        """New Omega / Omega~ and gains, blended in over ``blend_time`` from time t [s]."""
+    def set_task(self, t: float, selection: TaskSelection, gains: TaskGains, switch_on: float = 0.0,
+                 switch_off: float = 0.0) -> None:
+        """New Omega / Omega~ and gains, blended in over ``blend_time`` from time t [s].  switch_on /
+        switch_off [N]: hybrid switching thresholds (0: contact above ``contact_force``, unidirectional)."""
+        selection, gains = selection.check(), gains.check()
+        on, off = float(switch_on), float(switch_off)
+        switch = None
+        if on > 0 or off > 0:                               # ValueError unless 0 <= off < on
+            switch = HybridSwitch(on if on > 0 else self.cfg.contact_force, off, bidirectional=off > 0,
+                                  rate_hz=self.cfg.switch_rate)
+            switch.in_force = self.switch.in_force if self.switch is not None else \
+                self.phase not in (PHASE_FREE_MOTION, PHASE_FAULT)
         a = self._alpha(t, self._sel_t)
         self._omegas_old = tuple((1 - a) * o + a * n for o, n in zip(self._omegas_old, self._omegas))
         self._gains_old = self._gains_old.blend(self._gains, a)
-        self._sel, self._gains, self._sel_t = selection.check(), gains.check(), t
+        self._sel, self._gains, self._sel_t, self.switch = selection, gains, t, switch
         self._omegas = self._sel.omegas()
         self.force_law.set_gains(self._gains.kf_p, self._gains.kf_i)
+        self.force_law.set_axes(~np.concatenate([self._sel.sigma_f, self._sel.sigma_tau]))
+
+    def set_force_law(self, t: float, law) -> None:
+        """Replace the force law at time t [s] without a torque jump: the new law is preloaded with the
+        old one's last output (where it has an integrator) and both outputs are blended over
+        ``blend_time`` (strategies.blend: the step added is at most the gap times dt / blend_time)."""
+        law.set_gains(self._gains.kf_p, self._gains.kf_i)
+        law.set_axes(~np.concatenate([self._sel.sigma_f, self._sel.sigma_tau]))
+        if self._last_fa is not None and hasattr(law, "preload"):
+            st, ref, w, _ = self._last_fa
+            law.preload(w, st, ref)
+        law.integrate = self.force_law.integrate
+        self._law_old, self._law_t, self.force_law = self.force_law, t, law
 
     def set_force(self, t: float, f_base: np.ndarray) -> None:
         """Desired wrench on the environment [N, N m], base axes, about the control point."""
@@ -310,7 +346,10 @@ class OpspaceServo:
             # force law (eq. 47); in free motion without an approach speed its integral is off
             st = StrategyState(t=t, x=_six(S @ e6[sl]), xd=_six(S @ xd), f=_six(S @ f6[sl]))
             ref = StrategyReference(f=_six(S @ self._f_ref[sl]))
-            Fa = S.T @ self.force_law(st, ref, dt).wrench[sl]
+            w, law_phase = self._force_law_step(t, st, ref, dt)
+            Fa = S.T @ w[sl]
+            if phase == PHASE_FORCE and self.force_law.handles_impact:
+                phase = law_phase                            # impact control's own IMPACT / BLEND / FORCE
         else:
             Fa = np.zeros(m)                                  # eq. (48): F_a = Lambda Omega~ F*_s only
             if phase == PHASE_IMPACT:
@@ -333,6 +372,23 @@ class OpspaceServo:
                            phase=phase, x=p, R=R, xd=xd6, f=f6, f_err=f_err6, hold_reason="")
 
     # ------------------------------------------------------------------ pieces
+    def _force_law_step(self, t: float, st: StrategyState, ref: StrategyReference, dt: float):
+        """(task-frame wrench, phase) of the force law; during a change of law, the blend of old and new."""
+        if dt <= 0 and self._last_fa is not None:          # the same instant again: the same output
+            return self._last_fa[2], self._last_fa[3]
+        dt = max(dt, 1e-9)                                  # first call: no history yet
+        out = self.force_law(st, ref, dt)
+        w = out.wrench
+        a = self._alpha(t, self._law_t)
+        if self._law_old is not None:
+            if a < 1.0:
+                self._law_old.integrate = self.force_law.integrate
+                w = (1 - a) * self._law_old(st, ref, dt).wrench + a * w
+            else:
+                self._law_old = None
+        self._last_fa = (st, ref, np.array(w, dtype=float), out.phase)
+        return w, out.phase
+
     def _limit(self, tau: np.ndarray, dt: float) -> np.ndarray:
         cfg, n = self.cfg, self.n
         tmax = np.zeros(n) if cfg.tau_max is None else np.broadcast_to(cfg.tau_max, (n,))
@@ -357,11 +413,22 @@ class OpspaceServo:
             self.phase = PHASE_FREE_MOTION
             return self.phase
         f_dir = float(np.linalg.norm((Omega_t6 @ f6)[:3]))
-        if self.phase == PHASE_FREE_MOTION and f_dir > cfg.contact_force:
-            self.phase, self._impact_t0 = (PHASE_IMPACT, t) if cfg.impact_time > 0 else (PHASE_FORCE, None)
+        impact_time = 0.0 if self.force_law.handles_impact else cfg.impact_time
+        if self.switch is not None:                         # Volpe & Khosla sec. 6.4 hysteresis
+            was = self.switch.in_force
+            now = self.switch.update(t, f_dir)
+            if was and not now:                             # below switch_off: back to free motion
+                self.phase, self._impact_t0 = PHASE_FREE_MOTION, None
+                self.force_law.reset()
+                return self.phase
+            entering = now and self.phase == PHASE_FREE_MOTION
+        else:
+            entering = self.phase == PHASE_FREE_MOTION and f_dir > cfg.contact_force
+        if entering:
+            self.phase, self._impact_t0 = (PHASE_IMPACT, t) if impact_time > 0 else (PHASE_FORCE, None)
             if self.phase == PHASE_FORCE:
                 self.force_law.reset()
-        if self.phase == PHASE_IMPACT and t - self._impact_t0 >= cfg.impact_time:
+        if self.phase == PHASE_IMPACT and t - self._impact_t0 >= impact_time:
             self.phase = PHASE_FORCE
             self.force_law.reset()
         return self.phase

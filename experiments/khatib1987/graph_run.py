@@ -63,8 +63,11 @@ class GraphRun:
     info: dict = field(default_factory=dict)
 
 
-def task_spec_msg(probe: Node, z_force: bool = True, kf_p=1.0, kf_i=30.0, kv_f=80.0, kp=400.0, kv=40.0):
-    """TaskSpec: base_link axes, z force-controlled (Omega~ = e_z e_z^T), the rest motion-controlled."""
+def task_spec_msg(probe: Node, z_force: bool = True, kf_p=1.0, kf_i=30.0, kv_f=80.0, kp=400.0, kv=40.0,
+                  strategy: int = 0, switch=(0.0, 0.0)):
+    """TaskSpec: base_link axes, z force-controlled (Omega~ = e_z e_z^T), the rest motion-controlled.
+    strategy: TaskSpec.STRATEGY_*; switch: (on, off) hybrid switching thresholds [N] ((0, 0): Khatib's
+    unidirectional contact at the controller's contact_force; Volpe & Khosla: (2, 1))."""
     cls = probe_msg("force_graph_msgs/msg/TaskSpec")
     m = cls()
     m.header.frame_id = "base_link"
@@ -72,10 +75,10 @@ def task_spec_msg(probe: Node, z_force: bool = True, kf_p=1.0, kf_i=30.0, kv_f=8
     m.s_tau = np.eye(3).ravel().tolist()
     m.sigma_f = [True, True, not z_force]
     m.sigma_tau = [True, True, True]
-    m.strategy = 0
+    m.strategy = int(strategy)
     m.kp, m.kv = [float(kp)] * 6, [float(kv)] * 6
     m.kf_p, m.kf_i, m.kv_f = [float(kf_p)] * 6, [float(kf_i)] * 6, [float(kv_f)] * 6
-    m.switch_on_force, m.switch_off_force = 2.0, 1.0
+    m.switch_on_force, m.switch_off_force = (float(v) for v in switch)
     return m
 
 
