@@ -191,9 +191,9 @@ class Status(_Line):
     """A live status line for runs of unknown length (a recording: messages, MB, lost)."""
 
     def __init__(self, desc: str = "", *, stream: TextIO | None = None, interval_s: float | None = None,
-                 clock: Callable[[], float] = time.monotonic, tty: bool | None = None) -> None:
+                 clock: Callable[[], float] = time.monotonic, every: int = 1, tty: bool | None = None) -> None:
         """Args as :class:`Bar` (no total)."""
-        super().__init__(desc, stream=stream, interval_s=interval_s, clock=clock, every=1, tty=tty)
+        super().__init__(desc, stream=stream, interval_s=interval_s, clock=clock, every=every, tty=tty)
         self._text: str | Callable[[], str] = ""
         if self.enabled and self.tty:
             self._tq = _Tqdm(total=None, desc=desc, file=self.stream, bar_format="{desc}", mininterval=0,
@@ -259,11 +259,13 @@ def _shown(path: str | os.PathLike) -> str:
     return text + "/" if p.is_dir() and not text.endswith("/") else text
 
 
-def done(outputs: str | os.PathLike | Iterable[str | os.PathLike] | None, *, file: TextIO | None = None) -> str:
+def done(outputs: str | os.PathLike | Iterable[str | os.PathLike] | None, *, note: str = "",
+         file: TextIO | None = None) -> str:
     """Print and return the closing ``outputs in: <paths>`` line (stdout; not silenced by ``FG_PROGRESS``).
 
     Paths under the working directory are shown relative to it, folders with a trailing ``/``;
-    no paths (``None`` or empty) says the results are the lines printed above.
+    ``note`` follows in parentheses, or stands alone when there are no paths (``fgraph bag play``:
+    the DDS domain and topics); neither says the results are the lines printed above.
     """
     if outputs is None:
         paths: list = []
@@ -271,7 +273,9 @@ def done(outputs: str | os.PathLike | Iterable[str | os.PathLike] | None, *, fil
         paths = [outputs]
     else:
         paths = list(outputs)
-    shown = ", ".join(_shown(p) for p in paths) if paths else "(no files: the results are printed above)"
-    line = f"outputs in: {shown}"
+    shown = ", ".join(_shown(p) for p in paths)
+    if note:
+        shown = f"{shown} ({note})" if shown else note
+    line = f"outputs in: {shown or '(no files: the results are printed above)'}"
     echo(line, file)
     return line

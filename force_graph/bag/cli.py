@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
+from ..dds_config import default_domain_id
+from ..progress import done
 from .errors import BagError
 from .info import bag_info, format_info
 from .realtime import enable_realtime
@@ -62,6 +64,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     summary = record(options)
     for line in summary.lines():
         print(line, flush=True)
+    done([options.output])
     return 0
 
 
@@ -80,7 +83,8 @@ def _cmd_play(args: argparse.Namespace) -> int:
     )
     if args.realtime:
         print(enable_realtime(), flush=True)
-    play(args.bag, options, wait_for_subscribers_s=args.wait_for_subscribers)
+    stats = play(args.bag, options, wait_for_subscribers_s=args.wait_for_subscribers)
+    done(None, note=f"{stats.published} messages published on DDS domain {default_domain_id()}, no files written")
     return 0
 
 

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
+from .. import progress
 from .. import qos as qos_mod
 from ..qos import BEST_EFFORT, TRANSIENT_LOCAL, VOLATILE, QosProfile
 from .errors import BagError
@@ -72,8 +73,33 @@ def bag_topics(path: str | Path) -> dict[str, tuple[str, tuple[QosProfile, ...]]
     return out
 
 
+def bag_end_ns(path: str | Path) -> int | None:
+    """Log time of the bag's last message [ns since epoch] from the MCAP summaries; None if unreadable."""
+    try:
+        return max(read_summary(f).statistics.message_end_time for f in bag_files(path))
+    except (BagError, OSError, ValueError):
+        return None
+
+
+def _progress_line(player: Player, path: str | Path, loop: bool) -> tuple[progress.Bar | progress.Status, Callable]:
+    """A bar over the bag time to play [s] (a status line with ``loop``) and the per-event update."""
+    if not loop and (end := bag_end_ns(path)) is not None:
+        t0 = player.start_ns()
+        bar = progress.Bar(max(end - t0, 0) / 1e9, "playing", "s bag time", precision=1, every=64)
+        return bar, lambda event: bar.set((event.bag_time_ns - t0) / 1e9)
+    count = [0]
+    status = progress.Status("playing", every=64)
+    text = lambda: f"{count[0]} messages published"  # noqa: E731  built only when a line is due
+
+    def update(event: PlayEvent) -> None:
+        count[0] += 1
+        status.update(text)
+    return status, update
+
+
 def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None,
-         wait_for_subscribers_s: float = 0.0, log: Callable[[str], None] | None = None) -> PlayStats:
+         wait_for_subscribers_s: float = 0.0, log: Callable[[str], None] | None = None,
+         show_progress: bool = True) -> PlayStats:
     """Publish the bag at ``path`` on the DDS domain; returns what was played.
 
     Args:
@@ -82,11 +108,13 @@ def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None
         domain_id: DDS domain (default ``ROS_DOMAIN_ID``).
         wait_for_subscribers_s: Before playing, wait up to this long [s] until every
             publisher has a matched subscriber (volatile topics lose what is sent earlier).
-        log: Line sink for progress (default: stdout).
+        log: Line sink for start and end lines (default: stdout).
+        show_progress: A bar on stderr over the bag time played (:mod:`force_graph.progress`;
+            a status line with ``loop``); ``FG_PROGRESS=0`` turns it off too.
     """
     from ..node import Node
 
-    out = log or (lambda text: print(text, flush=True))
+    out = log or progress.echo
     topics = bag_topics(path)
     wanted = [t for t in topics if options.topics is None or t in options.topics]
     if options.topics is not None and (unknown := sorted(set(options.topics) - set(topics))):
@@ -123,8 +151,12 @@ def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None
             player.messages()
         out(f"playing {path} ({len(wanted)} topics, rate {options.rate or 'max'})")
 
+        line, advance = _progress_line(player, path, options.loop) if show_progress else (None, None)
+
         def publish(event: PlayEvent) -> None:
             pubs[event.topic].publish_raw(event.data)
+            if advance is not None and not event.is_clock:
+                advance(event)  # a counter; the clock is read every 64 messages
 
         # the GIL goes back to the timing loop within 0.2 ms (default 5 ms) when the
         # prefetch thread is busy reading, so publications stay sub-millisecond on time
@@ -135,6 +167,10 @@ def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None
             stats = PlayStats() if stop.is_set() else player.run(publish, stop=stop, sleep=stop.wait)
         finally:
             sys.setswitchinterval(switch)
+            if line is not None:
+                if isinstance(line, progress.Bar) and not stop.is_set():
+                    line.set(line.total)  # played to the end (the last selected message may come earlier)
+                line.close()
         out(f"played {stats.published} messages, {stats.clock_ticks} /clock ticks, "
             f"max lateness {stats.max_late_s * 1e3:.3f} ms")
         return stats

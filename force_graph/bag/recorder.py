@@ -26,12 +26,14 @@ stored in ``metadata.yaml`` (custom_data) and shown by ``fgraph bag info``.
 from __future__ import annotations
 
 import gc
+import os
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Sequence
 
-from .. import msgs, names
+from .. import msgs, names, progress
 from ..qos import BEST_EFFORT, KEEP_ALL, RELIABLE, TRANSIENT_LOCAL, VOLATILE, QosProfile
 from .layout import BagMetadata
 from .loss import LossReport
@@ -165,7 +167,7 @@ class Recorder:
 
         self.node = node
         self.options = options
-        self.log = log or (lambda text: print(text, flush=True))
+        self.log = log or progress.echo
         self.writer = BagWriter(
             options.output,
             compression=options.compression,
@@ -285,9 +287,39 @@ class Recorder:
         return RecordSummary(meta, stats.received, dict(stats.lost), stats.blocked_puts, stats.max_depth, loss)
 
 
+#: How often the recording's status line is offered a new text [s] (it draws at most this often).
+STATUS_PERIOD_S = 0.5
+
+
+def bag_bytes(folder: Path) -> int:
+    """Bytes of the bag's MCAP files on disk so far [bytes]."""
+    try:
+        return sum(e.stat().st_size for e in os.scandir(folder) if e.name.endswith(".mcap"))
+    except OSError:
+        return 0
+
+
+def status_text(recorder: Recorder, clock: Callable[[], float] = time.monotonic) -> Callable[[], str]:
+    """The status line of a recording: messages, topics, MB on disk, receive rate, known loss."""
+    last = [clock(), 0]
+
+    def text() -> str:
+        now, received = clock(), recorder.queue.stats.received
+        rate = (received - last[1]) / (now - last[0]) if now > last[0] else 0.0
+        last[:] = [now, received]
+        return (f"{received} messages on {len(recorder.subscribed)} topics, "
+                f"{bag_bytes(recorder.options.output) / 1e6:.1f} MB, {rate:.0f} msg/s, "
+                f"lost {recorder.loss().known}")
+    return text
+
+
 def record(options: RecordOptions, *, domain_id: int | None = None, until: Callable[[], bool] | None = None,
-           log: Callable[[str], None] | None = None) -> RecordSummary:
-    """Run a recorder node until SIGINT/SIGTERM (or ``until()``); returns the summary."""
+           log: Callable[[str], None] | None = None, show_progress: bool = True) -> RecordSummary:
+    """Run a recorder node until SIGINT/SIGTERM (or ``until()``); returns the summary.
+
+    With ``show_progress`` a status line on stderr (:mod:`force_graph.progress`: redrawn on a
+    terminal, a plain line every few seconds otherwise, off with ``FG_PROGRESS=0``).
+    """
     from ..node import Node
 
     node = Node("bag_recorder", domain_id=domain_id)
@@ -296,8 +328,12 @@ def record(options: RecordOptions, *, domain_id: int | None = None, until: Calla
     except BaseException:
         node.destroy()
         raise
-    out = log or (lambda text: print(text, flush=True))
+    out = log or progress.echo
     out(f"recording to {options.output}")
+    line = None
+    if show_progress:
+        line, text = progress.Status("recording"), status_text(recorder)
+        node.create_timer(STATUS_PERIOD_S, lambda: line.update(text))
     # the listener thread gets the GIL back within 0.2 ms (default 5 ms) while the writer
     # thread compresses, so receive (log) times stay sub-millisecond
     switch = sys.getswitchinterval()
@@ -307,6 +343,8 @@ def record(options: RecordOptions, *, domain_id: int | None = None, until: Calla
         node.spin(until=until)
     finally:
         sys.setswitchinterval(switch)
+        if line is not None:
+            line.close()
         summary = recorder.close()
     return summary
 
