@@ -14,6 +14,7 @@ import argparse
 import numpy as np
 import pinocchio as pin
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import rise_time, write
 from opspace_controller.coeff_msg import make_dynamics
@@ -80,14 +81,16 @@ def flexible_step(q0, axis: int, servo_rate: float = 200.0, duration: float = 0.
 def compute(configs=CONFIGS, servo_rate: float = 200.0, flexible: bool = True) -> dict:
     pred = unit_mass_rise()
     rows = []
-    for i, q0 in enumerate(configs):
-        row = {"config": i, "q0": list(map(float, q0))}
-        for ax, name in enumerate("xyz"):
-            row[f"rigid_1000_{name}_s"] = rigid_step(q0, ax)
-            row[f"rigid_{int(servo_rate)}_{name}_s"] = rigid_step(q0, ax, servo_rate, servo_rate / 2)
-            if flexible:
-                row[f"flexible_{int(servo_rate)}_{name}_s"] = flexible_step(q0, ax, servo_rate)
-        rows.append(row)
+    with progress.Bar(3 * len(configs), "decoupling", "step") as bar:
+        for i, q0 in enumerate(configs):
+            row = {"config": i, "q0": list(map(float, q0))}
+            for ax, name in enumerate("xyz"):
+                row[f"rigid_1000_{name}_s"] = rigid_step(q0, ax)
+                row[f"rigid_{int(servo_rate)}_{name}_s"] = rigid_step(q0, ax, servo_rate, servo_rate / 2)
+                if flexible:
+                    row[f"flexible_{int(servo_rate)}_{name}_s"] = flexible_step(q0, ax, servo_rate)
+                bar.update()
+            rows.append(row)
     summary = {}
     for kind in ["rigid_1000", f"rigid_{int(servo_rate)}"] + ([f"flexible_{int(servo_rate)}"] if flexible else []):
         vals = np.array([r[f"{kind}_{n}_s"] for r in rows for n in "xyz"])
@@ -110,6 +113,7 @@ def main(argv=None) -> dict:
     for k, v in res["summary"].items():
         print(f"{k:14s} rise {v['min_s'] * 1e3:.1f}-{v['max_s'] * 1e3:.1f} ms, spread {v['spread']:.1%}, "
               f"max deviation from unit mass {v['max_dev_from_unit_mass']:.1%}")
+    progress.done([out])
     return res
 
 

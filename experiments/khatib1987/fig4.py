@@ -13,6 +13,7 @@ import argparse
 import numpy as np
 import pinocchio as pin
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import plt, write
 from opspace_controller.dynamics import DynamicsCoefficientsLaw
@@ -44,7 +45,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_out_argument(ap, "khatib1987", "fig4")
     out = out_dir(ap.parse_args(argv).out)
-    runs = [run(0.0), run(10.0)]
+    runs = [run(k) for k in progress.track((0.0, 10.0), "fig4", "run")]
     p = plt()
     fig, ax = p.subplots(2, 2, figsize=(10, 7))
     for j, r in enumerate(runs):
@@ -64,6 +65,7 @@ def main(argv=None) -> dict:
         print(f"k_vq = {r['k_vq']:5.1f} 1/s: |qd(3 s)| = {r['final_joint_speed']:.3g} rad/s, "
               f"end-effector excursion {r['max_ee_excursion_m']:.3f} m (initial J qd), "
               f"final error {r['final_ee_error_m']:.2e} m")
+    progress.done([out])
     return res
 
 

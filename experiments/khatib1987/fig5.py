@@ -14,6 +14,7 @@ import argparse
 import numpy as np
 import pinocchio as pin
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import plt, write
 from opspace_controller.dynamics import DynamicsCoefficientsLaw
@@ -57,7 +58,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_out_argument(ap, "khatib1987", "fig5")
     out = out_dir(ap.parse_args(argv).out)
-    runs = [run(1.0), run(-1.0)]
+    runs = [run(p) for p in progress.track((1.0, -1.0), "fig5", "run")]
     p = plt()
     fig, ax = p.subplots(1, 3, figsize=(14, 4))
     for r in runs:
@@ -83,6 +84,7 @@ def main(argv=None) -> dict:
     write(out, "fig5", res)
     for r in res["rows"]:
         print(r)
+    progress.done([out])
     return res
 
 

@@ -14,6 +14,7 @@ import argparse
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import PAPER, TARGETS, plt, square_wave_metrics, write
 from experiments.khatib1987.graph_run import Q_PRESS
@@ -44,7 +45,8 @@ def graph(n_half: int = 4, domain_id=None, servo_rate: float = 200.0, coeff_rate
 def in_process(n_half: int = 4, **kw):
     from experiments.khatib1987.inprocess import run
     from opspace_controller.servo import ServoConfig
-    r = run(force_of_t, T_SETTLE + n_half * HALF, q0=Q_PRESS, cfg=ServoConfig(blend_time=0.0), **kw)
+    r = run(force_of_t, T_SETTLE + n_half * HALF, q0=Q_PRESS, cfg=ServoConfig(blend_time=0.0),
+            progress_desc="in process, plant time", **kw)
     return r, square_wave_metrics(r.t, r.f_meas, LEVELS, T_SETTLE, HALF, F0)
 
 
@@ -77,6 +79,7 @@ def main(argv=None) -> dict:
     for k, m in (("graph", mg), ("graph, true 500 Hz", mg["true_force_500hz"]), ("in process", mi)):
         print(f"{k:10s}: rise {np.round(m['rise_s'], 4)} s (max {m['rise_max_s']:.4f}), steady error "
               f"{np.round(m['steady_error_of_step'], 4)} (max {m['steady_error_max']:.2%})")
+    progress.done([out])
     return res
 
 

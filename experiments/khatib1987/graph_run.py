@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from force_graph import qos
+from force_graph import progress, qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import Graph
 from force_graph.node import Node
@@ -135,6 +135,7 @@ def run(force_schedule, duration: float, domain_id: int | None = None, servo_rat
         sent = 0
         deadline = time.monotonic() + timeout
         t_loop = time.monotonic()
+        bar = progress.Bar(n * period, "whole graph, plant time", "s", precision=2)
         while len([k for k in st if k <= n * int(period * 1e9)]) < int(duration * servo_rate) or \
                 max(st, default=0) < (n - 1) * int(period * 1e9):
             g.check_alive()
@@ -151,6 +152,8 @@ def run(force_schedule, duration: float, domain_id: int | None = None, servo_rat
                 pub_f.publish(w)
                 sent += 1
             probe.spin_once(0.02)
+            bar.set(t_now)
+        bar.close()
         loop_wall = time.monotonic() - t_loop
         plant.signal(signal.SIGINT)
         g.stop(plant)

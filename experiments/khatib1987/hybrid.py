@@ -33,7 +33,8 @@ def run_case(inner_loop: bool = True, servo_rate: float = 200.0, coeff_rate: flo
         return g, v, a                                  # x_d, xd_d, xdd_d of eq. (31)
     r = run(lambda t: F_D, duration, servo_rate=servo_rate, coeff_rate=coeff_rate, inner_loop=inner_loop,
             q0=Q_PRESS, cfg=ServoConfig(blend_time=0.0, v_max=0.0), goal_of_t=goal, period=period,
-            force_delay=int(round(0.004 / period)))
+            force_delay=int(round(0.004 / period)),
+            progress_desc=f"hybrid task {servo_rate:g}/{coeff_rate:g} Hz" + ("" if inner_loop else ", open loop"))
     m = r.t >= T_SETTLE + 0.25
     x_d = p0[0] + AMP * np.sin(2 * np.pi * FREQ * (r.t - T_SETTLE))
     return {"inner_loop": inner_loop, "servo_rate_hz": servo_rate, "coefficient_rate_hz": coeff_rate,

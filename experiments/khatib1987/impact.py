@@ -14,6 +14,7 @@ import argparse
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import PAPER, plt, write
 from experiments.khatib1987.graph_run import Q_PRESS
@@ -28,7 +29,8 @@ def run(impact_time: float, kv_impact: float = 120.0, gap: float = 0.01, speed: 
     from opspace_controller.servo import ServoConfig
     cfg = ServoConfig(blend_time=0.0, approach_speed=speed, impact_time=impact_time, kv_impact=kv_impact,
                       contact_force=2.0)
-    r = ip_run(lambda t: F_D, DURATION, q0=Q_PRESS, cfg=cfg, gap=gap)
+    r = ip_run(lambda t: F_D, DURATION, q0=Q_PRESS, cfg=cfg, gap=gap,
+               progress_desc=f"impact at {speed:g} m/s, " + ("eq. (48)" if impact_time else "no eq. (48)"))
     c = r.contact_plant
     first = int(np.argmax(c)) if c.any() else None
     losses = int(np.sum(c[first:-1] & ~c[first + 1:])) if first is not None else 0
@@ -73,6 +75,7 @@ def main(argv=None) -> dict:
         print(f"{r['approach_speed_m_s']:13.2f}  {eq48:4s}  {r['impact_speed_m_s']:18.3f}  "
               f"{r['contact_losses_after_first_touch']:14d}  {r['time_out_of_contact_s']:23.3f}  "
               f"{r['peak_force_n']:14.1f}")
+    progress.done([out])
     return res
 
 

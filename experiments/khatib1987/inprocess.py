@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from force_graph import progress
 from opspace_controller.coeff_msg import make_dynamics
 from opspace_controller.lockstep import Grid
 from opspace_controller.servo import OpspaceServo, ServoConfig, VelocityEstimator
@@ -52,9 +53,10 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         gap: float = 0.005, stiffness: float = 1e4, rigid: bool = False, cfg: ServoConfig | None = None,
         gains: TaskGains | None = None, force_delay: int = 2, v0: float = 0.0, goal_of_t=None,
         z_force: bool = True, q0=None, armature: bool = False, contact: bool = True, period: float = PERIOD,
-        friction_compensation: bool = True) -> Run:
+        friction_compensation: bool = True, progress_desc: str | None = None) -> Run:
     """force_of_t(t) -> desired f_z [N] (base, the tool's push; negative = down); goal_of_t(t) -> goal position
-    or None.  v0: initial downward tool speed [m/s] (impact tests); period: plant / torque-servo period [s]."""
+    or None.  v0: initial downward tool speed [m/s] (impact tests); period: plant / torque-servo period [s];
+    progress_desc: show a bar over plant time on stderr under this name (None: none)."""
     PERIOD = period
     from torque_servo.full_arm import arm_law
 
@@ -78,8 +80,11 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
     rec = {k: [] for k in ("t", "fm", "fc", "ft", "c", "ph", "x")}
     coeffs, c_t, tau, w_prev, th_prev, f_set = None, 0.0, plant.gravity_torque(q0), np.zeros(6), out.motor_angle, None
     plant_rec = []
+    bar = progress.Bar(n * PERIOD, progress_desc, "s plant time", precision=2) if progress_desc else None
     for k in range(n):
         t = k * PERIOD
+        if bar is not None and k % 50 == 0:
+            bar.set(t)
         q = out.position
         qd = vel(t, q) if not (v0 and k == 0) else v_init
         fz_hist.append(-out.contact_force_world[2])
@@ -112,6 +117,9 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         out = plant.step_control_period(u, PERIOD)
         plant_rec.append(((k + 1) * PERIOD, bool(out.in_contact), float(out.normal_force)))
         w_prev, th_prev = (out.motor_angle - th_prev) / PERIOD, out.motor_angle
+    if bar is not None:
+        bar.set(n * PERIOD)
+        bar.close()
     a = {k: np.array(v) for k, v in rec.items()}
     pr = np.array(plant_rec)
     return Run(a["t"], a["fm"], a["fc"], a["ft"], a["c"], a["ph"], a["x"], pr[:, 0], pr[:, 1] > 0.5, pr[:, 2])

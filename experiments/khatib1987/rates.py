@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import write
 from experiments.khatib1987.hybrid import run_case
@@ -26,6 +27,7 @@ def main(argv=None) -> dict:
     write(out, "rates", res)
     for r in rows:
         print(r)
+    progress.done([out])
     return res
 
 

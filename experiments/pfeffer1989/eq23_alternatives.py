@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.metrics import format_table, json_safe, step_metrics
 from experiments.common.output import add_out_argument, out_dir
 from experiments.pfeffer1989.rig import PAPER_FIG9, effective_friction, fig9_metrics, paper_dc_analysis
@@ -170,7 +171,7 @@ def alternatives() -> dict:
 def run_alternatives(with_friction: bool = True) -> tuple[list[dict], dict]:
     """Fig 9 metrics at A = 1 N m for every ``alternatives`` entry; traces for the plot."""
     rows, traces = [], {}
-    for name, cfg in alternatives().items():
+    for name, cfg in progress.track(alternatives().items(), "eq23 readings", "case"):
         m, tr = fig9_metrics(cfg, "free", AMPLITUDE)
         row = {"case": name, "steady_state_error": m.steady_state_error, "overshoot": m.overshoot,
                "rise_s": m.rise_s, "response_ratio": m.response_ratio}
@@ -305,7 +306,7 @@ def main(argv=None) -> None:
     (out / "results.txt").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(json_safe(res), indent=1))
     plot(res, traces, out / "eq23_alternatives.png")
-    print(f"wrote {out}/results.txt, results.json, eq23_alternatives.png")
+    progress.done([out / "results.txt", out / "results.json", out / "eq23_alternatives.png"])
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.metrics import format_table, json_safe
 from experiments.common.output import add_out_argument, out_dir
 from experiments.pfeffer1989.rig import (FAST_OUTER, fig10)
@@ -27,7 +28,7 @@ def run_fig10() -> dict:
              "redesign 500 Hz": (redesigned_config(), None), "redesign 1 kHz": (redesigned_config(1000.0), None),
              "redesign 500 Hz, 3x outer": (redesigned_config(), FAST_OUTER),
              "redesign 1 kHz, 3x outer": (redesigned_config(1000.0), FAST_OUTER)}
-    for name, (cfg, outer) in cases.items():
+    for name, (cfg, outer) in progress.track(cases.items(), "fig10 rig", "case"):
         m, tr = fig10(cfg, outer=outer)
         res["rows"].append({"case": name, **asdict(m), "max_abs_u_v": float(np.max(np.abs(tr.u)))})
         if outer is None:
@@ -71,7 +72,7 @@ def main(argv=None) -> int:
     plot(res, out / "fig10_tracking.png")
     print(text(res))
     (out / "fig10.json").write_text(json.dumps(json_safe({k: v for k, v in res.items() if k != "traces"}), indent=2))
-    print(f"outputs: {out}/")
+    progress.done([out])
     return 0
 
 

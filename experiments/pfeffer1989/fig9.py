@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 
 
+from force_graph import progress
 from experiments.common.metrics import RESPONSE_FRACTION, format_table, json_safe
 from experiments.common.output import add_out_argument, out_dir
 from experiments.pfeffer1989.rig import (PAPER_FIG9, effective_friction, fig9_metrics, metrics_row, paper_dc_analysis)
@@ -31,13 +32,15 @@ def run_fig9(amplitude: float = 1.0) -> dict:
            "paper": PAPER_FIG9, "paper_compensator_dc_analysis": paper_dc_analysis(), "rows": [], "traces": {}}
     configs = {"open loop": None, "eq23 as printed": paper_config(), "redesign 500 Hz": redesigned_config(),
                "redesign 1 kHz": redesigned_config(1000.0)}
-    for link in ("free", "locked"):
-        thr_ol = effective_friction(None, link)
-        for name, cfg in configs.items():
-            thr = thr_ol if cfg is None else effective_friction(cfg, link)
-            m, tr = fig9_metrics(cfg, link, amplitude)
-            res["rows"].append({"link": link, **metrics_row(name, m, thr, None if cfg is None else thr_ol)})
-            res["traces"][(link, name)] = tr
+    with progress.Bar(2 * len(configs), "fig9 rig", "case") as bar:
+        for link in ("free", "locked"):
+            thr_ol = effective_friction(None, link)
+            for name, cfg in configs.items():
+                thr = thr_ol if cfg is None else effective_friction(cfg, link)
+                m, tr = fig9_metrics(cfg, link, amplitude)
+                res["rows"].append({"link": link, **metrics_row(name, m, thr, None if cfg is None else thr_ol)})
+                res["traces"][(link, name)] = tr
+                bar.update()
     return res
 
 
@@ -89,7 +92,7 @@ def main(argv=None) -> int:
     plot(res, out / "fig9_square_wave.png")
     print(text(res))
     (out / "fig9.json").write_text(json.dumps(json_safe({k: v for k, v in res.items() if k != "traces"}), indent=2))
-    print(f"outputs: {out}/")
+    progress.done([out])
     return 0
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from force_graph import qos
+from force_graph import progress, qos
 from force_graph.clock import stamp_to_ns
 from force_graph.launch import Graph
 from force_graph.node import Node, main_wrapper
@@ -152,11 +152,14 @@ def run_graph(n_half: int = 6, domain_id: int | None = None, timeout: float = 90
             "mode": "lockstep", "robot": "puma560", "control_period": PERIOD, "seed": 0, "preload_gravity": True,
             "lockstep_timeout": 10.0, "diagnostics_period": 0.5})
         t_start, deadline = time.monotonic(), time.monotonic() + timeout
-        while not col.done(n):
-            g.check_alive()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"arm graph run incomplete after {timeout} s: {len(col.meas)} of {n + 1} samples")
-            probe.spin_once(0.05)
+        with progress.Bar(n * PERIOD, "arm fig9 graph, plant time", "s", precision=2) as bar:
+            while not col.done(n):
+                g.check_alive()
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"arm graph run incomplete after {timeout} s: "
+                                       f"{len(col.meas)} of {n + 1} samples")
+                probe.spin_once(0.05)
+                bar.set(len(col.u) * PERIOD)
         t_loop = time.monotonic() - t_start
         plant.signal(signal.SIGINT)
         g.stop(plant)
@@ -274,7 +277,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = out_dir(args.out)
     run(args.half_periods, out)
-    print(f"outputs: {out}/")
+    progress.done([out])
     return 0
 
 

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from force_graph import qos
+from force_graph import progress, qos
 from force_graph.clock import stamp_to_ns
 from force_graph.bag.reader import to_arrays
 from force_graph.launch import Graph, fgraph_argv
@@ -143,12 +143,14 @@ def run_graph(n_half: int = 6, cases: dict | None = None, domain_id: int | None 
                                   "lockstep_timeout": 10.0, "diagnostics_period": 0.5}) for ns in cases]
         t_start = time.monotonic()
         deadline = time.monotonic() + timeout
-        while not all(c.done(n) for c in col.values()):
-            g.check_alive()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"graph run incomplete after {timeout} s: "
-                                   + ", ".join(f"{ns}: {len(c.meas)} samples" for ns, c in col.items()))
-            probe.spin_once(0.05)
+        with progress.Bar(n * PERIOD, "fig9 graph, plant time", "s", precision=2) as bar:
+            while not all(c.done(n) for c in col.values()):
+                g.check_alive()
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"graph run incomplete after {timeout} s: "
+                                       + ", ".join(f"{ns}: {len(c.meas)} samples" for ns, c in col.items()))
+                probe.spin_once(0.05)
+                bar.set(min(len(c.u) for c in col.values()) * PERIOD)
         t_loop = time.monotonic() - t_start
         dup = {ns: c.duplicates for ns, c in col.items() if c.duplicates}
         if dup:
@@ -294,7 +296,7 @@ def main(argv=None) -> int:
     out = out_dir(args.out)
     report = run(args.half_periods, out, args.bag or out / "bag")
     ok = all(v for k, v in report["run"].items() if k.startswith("bag_matches"))
-    print(f"outputs: {out}/")
+    progress.done([out] + ([args.bag] if args.bag else []))
     return 0 if ok else 1
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.metrics import (RESPONSE_FRACTION, format_table, json_safe, response_ratio, square_wave,
                                         step_metrics, tracking_metrics)
 from experiments.common.output import add_out_argument, out_dir
@@ -331,10 +332,10 @@ def run(out_dir: Path, processes: int = 2) -> dict:
     if processes > 1:
         import multiprocessing as mp
 
-        with mp.get_context("fork").Pool(processes) as pool:
-            done = pool.map(_job, tasks, chunksize=1)
+        with mp.get_context("fork").Pool(processes) as pool:  # imap keeps the task order, as map did
+            done = list(progress.track(pool.imap(_job, tasks, chunksize=1), "full arm", "task", total=len(tasks)))
     else:
-        done = [_job(t) for t in tasks]
+        done = [_job(t) for t in progress.track(tasks, "full arm", "task")]
     f9 = {j: r for k, j, r in done if k == "fig9"}
     f10 = {j: r for k, j, r in done if k == "fig10"}
     rows9 = [row for j in range(N_JOINTS) for row in f9[j]["rows"]]
@@ -368,7 +369,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = out_dir(args.out)
     run(out, args.processes)
-    print(f"outputs: {out}/")
+    progress.done([out])
     return 0
 
 

@@ -12,6 +12,7 @@ import json
 from dataclasses import replace
 
 
+from force_graph import progress
 from experiments.common.metrics import format_table, json_safe
 from experiments.common.output import add_out_argument, out_dir
 from experiments.pfeffer1989.rig import (fig9_metrics, fig10)
@@ -41,7 +42,7 @@ def run_rate_delay() -> dict:
         c0 = redesigned_config(rate, 0.0)
         cases.append((f"redesign {rate:g} Hz, delay ignored in design",
                       replace(c0, computation_delay_s=PAPER_DELAY), PAPER_DELAY))
-    for name, cfg, delay in cases:
+    for name, cfg, delay in progress.track(cases, "rate/delay", "case"):
         m, _ = fig9_metrics(cfg, "free")
         ml, _ = fig9_metrics(cfg, "locked")
         tm, _ = fig10(cfg)
@@ -66,7 +67,7 @@ def main(argv=None) -> int:
     res = run_rate_delay()
     print(text(res))
     (out / "rate_delay.json").write_text(json.dumps(json_safe(res), indent=2))
-    print(f"outputs: {out}/")
+    progress.done([out])
     return 0
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.pfeffer1989 import fig9, fig10, rate_delay
 
@@ -26,7 +27,7 @@ def main(argv=None) -> int:
     report = {"fig9": {k: v for k, v in f9.items() if k != "traces"},
               "fig10": {k: v for k, v in f10.items() if k != "traces"}, "rate_delay": rd}
     (out / "metrics.json").write_text(json.dumps(report, indent=2, default=float))
-    print(f"outputs: {out}/")
+    progress.done([out])
     return 0
 
 
