@@ -24,6 +24,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from force_graph import progress
 from experiments.common.output import REPO
 
 DEFAULT_RESULTS = REPO / "docs" / "experiments" / "results"
@@ -658,7 +659,7 @@ def main(argv=None) -> int:
     ap.add_argument("--capture", choices=sorted(CAPTURES), help="write the JSON of a printing-only producer")
     args = ap.parse_args(argv)
     if args.capture:
-        print("wrote", CAPTURES[args.capture](args.results))
+        progress.done([CAPTURES[args.capture](args.results)])
         return 0
     try:
         text = render(args.results)
@@ -675,7 +676,7 @@ def main(argv=None) -> int:
     for f, t in files.items():
         f.parent.mkdir(parents=True, exist_ok=True)
         f.write_text(t)
-        print("wrote", f)
+    progress.done(list(files))
     return 0
 
 

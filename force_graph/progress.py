@@ -153,38 +153,49 @@ class Bar(_Line):
         self.unit = unit
         self.precision = int(precision)
         self.n: float = 0
+        self._note: str | Callable[[], str] = ""
         if self.enabled and self.tty:
             p = self.precision
             fmt = (f"{{desc}}: {{percentage:3.0f}}%|{{bar}}| {{n:.{p}f}}/{{total:.{p}f}} {unit} "
-                   f"[{{elapsed}}<{{remaining}}]")
+                   f"[{{elapsed}}<{{remaining}}{{postfix}}]")
             self._tq = _Tqdm(total=total, desc=desc, unit=unit, file=self.stream, bar_format=fmt,
                              mininterval=0, maxinterval=0, smoothing=0, dynamic_ncols=True, leave=True)
             _active_tty.append(self)
 
-    def update(self, n: float = 1) -> None:
-        """Add ``n`` to the value."""
+    def update(self, n: float = 1, note: str | Callable[[], str] | None = None) -> None:
+        """Add ``n`` to the value; ``note``: text shown after the bar (a callable is called only
+        when a line is drawn)."""
         if self._closed:
             return
         self.n += n
+        if note is not None:
+            self._note = note
         self._tick()
 
-    def set(self, value: float) -> None:
-        """Set the value (e.g. plant time reached [s])."""
+    def set(self, value: float, note: str | Callable[[], str] | None = None) -> None:
+        """Set the value (e.g. plant time reached [s]); ``note`` as in :meth:`update`."""
         if self._closed:
             return
         self.n = value
+        if note is not None:
+            self._note = note
         self._tick()
+
+    def _note_text(self) -> str:
+        return self._note() if callable(self._note) else self._note
 
     def _draw(self) -> None:
         if self._tq is not None:
             self._tq.n = min(self.n, self.total)
+            self._tq.set_postfix_str(self._note_text(), refresh=False)
             self._tq.refresh()
 
     def _plain(self, now: float) -> str:
         pct = 100.0 * min(self.n / self.total, 1.0) if self.total else 100.0
         p = self.precision
+        note = self._note_text()
         return (f"{self.desc}: {pct:3.0f}% {self.n:.{p}f}/{self.total:.{p}f} {self.unit} "
-                f"({now - self._t0:.0f} s)")
+                f"({now - self._t0:.0f} s{', ' + note if note else ''})")
 
 
 class Status(_Line):

@@ -27,7 +27,7 @@ import numpy as np
 
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.graph_run import PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
-from force_graph import qos
+from force_graph import progress, qos
 from force_graph.bag import bag_info
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import Graph, fgraph_argv
@@ -106,7 +106,8 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
                                              "contact.height": tip_height(Q_PRESS) - GAP, "lockstep_timeout": 20.0})
         print(f"graph up on domain {domain}: sim_plant, force_sensor_driver, torque_servo, dynamics_coefficients, "
               f"opspace_controller, recorder ({time.monotonic() - t0:.1f} s)", flush=True)
-        sent, start_pose, last_print, deadline = 0, None, 0.0, time.monotonic() + timeout
+        sent, start_pose, deadline = 0, None, time.monotonic() + timeout
+        bar = progress.Bar(duration, "force task, plant time", "s", precision=2)
         while max(st, default=0) < n_ns:
             g.check_alive()
             if time.monotonic() > deadline:
@@ -132,11 +133,9 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
                     w.wrench.force.z = s.fz
                     pubs["force"].publish(w)
                 sent += 1
-            if time.monotonic() - last_print > 1.0:
-                last_print = time.monotonic()
-                last = st[max(st)]
-                print(f"  plant time {t_now:5.2f} / {duration:.2f} s | phase {last.phase} | "
-                      f"F_z {last.wrench_measured.force.z:7.2f} N", flush=True)
+            last = st[max(st)]
+            bar.set(t_now, note=lambda: f"phase {last.phase}, F_z {last.wrench_measured.force.z:6.2f} N")
+        bar.close()
         wall = time.monotonic() - t0
         plant.signal(signal.SIGINT)
         g.stop(plant)
@@ -256,7 +255,7 @@ def main(argv=None) -> int:
     print(text)
     (out / "summary.txt").write_text(text + "\n")
     (out / "summary.json").write_text(json.dumps(s, indent=2, default=float))
-    print(f"outputs: {out}/ (force_task.png, summary.txt, summary.json, bag/)")
+    progress.done([out / "force_task.png", out / "summary.txt", out / "summary.json", out / "bag"])
     return 0
 
 

@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.lawrence1988.impedance_limits import parse_freq
 from impedance_limits.describing import JointLimits, MassSpringDamper
@@ -136,7 +137,7 @@ def main(argv=None) -> int:
     folder = out_dir(args.out)
     (folder / "design_gear.json").write_text(json.dumps(res, default=lambda x: str(x)))
     plot(res, folder / "design_gear.png")
-    print(f"wrote {folder / 'design_gear.png'}")
+    progress.done([folder / "design_gear.json", folder / "design_gear.png"])
     return 0
 
 

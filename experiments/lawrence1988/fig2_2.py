@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from impedance_limits.describing import delta, limiting_df
 
@@ -52,7 +53,7 @@ def main(argv=None) -> int:
     fig.tight_layout()
     fig.savefig(folder / "fig2_2.png", dpi=100)
     plt.close(fig)
-    print(f"wrote {folder / 'fig2_2.png'}")
+    progress.done([folder / "fig2_2.json", folder / "fig2_2.png"])
     return 0
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from impedance_limits.describing import FOUR_OVER_PI, JointLimits, MassSpringDamper
 from impedance_limits.design import (
@@ -242,9 +243,8 @@ def main(argv=None) -> int:
     print(text(res, every=max(1, w.size // 12)))
     folder = out_dir(args.out)
     (folder / "impedance_limits.json").write_text(json.dumps(_jsonable(res), indent=1))
-    if not args.no_plots:
-        for p in plot(res, folder):
-            print(f"wrote {p}")
+    plots = [] if args.no_plots else plot(res, folder)
+    progress.done([folder / "impedance_limits.json", *plots])
     return 0
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.lawrence1988.sim import CartesianSetup, run_cartesian
 from impedance_limits.puma import cartesian_axis
@@ -42,7 +43,8 @@ def run(quick: bool = False) -> dict:
     freqs = FREQS_HZ[1::2] if quick else FREQS_HZ
     return {"setup": {"q0": s.q0.tolist(), "k_N_per_m": float(s.K_x[0, 0]), "b_N_s_per_m": float(s.B_x[0, 0]),
                       "axis": "x"},
-            "rows": [row(s, hz, d) for d in AMPS for hz in freqs]}
+            "rows": [row(s, hz, d) for hz, d in progress.track([(hz, d) for d in AMPS for hz in freqs],
+                                                                "verify cartesian", "run")]}
 
 
 def summary(res: dict) -> str:
@@ -104,7 +106,7 @@ def main(argv=None) -> int:
     (folder / "verify_cartesian.json").write_text(json.dumps(res))
     if not args.no_plots:
         plot(res, folder / "verify_cartesian.png")
-        print(f"wrote {folder / 'verify_cartesian.png'}")
+    progress.done([folder])
     return 0
 
 

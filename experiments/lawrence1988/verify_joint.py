@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.lawrence1988.sim import JointSetup, predict_joint, run_joint
 
@@ -55,9 +56,10 @@ def row(setup: JointSetup, hz: float, d: float, rigid: bool, case: str) -> dict:
 def run(quick: bool = False) -> dict:
     s = JointSetup.default()
     freqs = FREQS_HZ[1::2] if quick else FREQS_HZ
-    rows = [row(s, hz, d, True, "rigid") for d in AMPS for hz in freqs]
-    rows += [row(s, hz, FLEX_AMP, False, "flexible") for hz in (FLEX_HZ[::2] if quick else FLEX_HZ)]
-    rows += [row(s, LOW_HZ, d, True, "low_freq") for d in (LOW_AMPS[1:2] if quick else LOW_AMPS)]
+    runs = [(hz, d, True, "rigid") for d in AMPS for hz in freqs]
+    runs += [(hz, FLEX_AMP, False, "flexible") for hz in (FLEX_HZ[::2] if quick else FLEX_HZ)]
+    runs += [(LOW_HZ, d, True, "low_freq") for d in (LOW_AMPS[1:2] if quick else LOW_AMPS)]
+    rows = [row(s, *r) for r in progress.track(runs, "verify joint", "run")]
     return {"setup": {"Z_m": str(s.limits.Zm), "Z_c": str(s.limits.Zc), "tau_o": s.limits.act.tau_o,
                       "beta_o": s.limits.act.beta_o, "link_inertia": s.link_inertia},
             "rows": rows}
@@ -179,7 +181,7 @@ def main(argv=None) -> int:
     (folder / "verify_joint.json").write_text(json.dumps(res))
     if not args.no_plots:
         plot(res, folder / "verify_joint.png")
-        print(f"wrote {folder / 'verify_joint.png'}")
+    progress.done([folder])
     return 0
 
 

@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from experiments.volpe_khosla1993.lockstep import ForceRig
 from opspace_controller.strategies import (CartesianPD, HybridStrategy, HybridSwitch, ImpactControl, ImpedanceFull,
@@ -178,7 +179,7 @@ def filter_phase(tr, a: float = 10.0) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ runs
-def run_all(quick: bool = False, seed: int = 0, log=print, only=None, k_v: float = K_V) -> dict:
+def run_all(quick: bool = False, seed: int = 0, log=progress.echo, only=None, k_v: float = K_V) -> dict:
     res = {"tracking": {}, "impact": {}, "traces": {}}
     track = dict(cases(k_v))
     track.update(paper_kv_cases())
@@ -190,6 +191,7 @@ def run_all(quick: bool = False, seed: int = 0, log=print, only=None, k_v: float
         track = {k: v for k, v in track.items() if k in only}
         imp_names = tuple(k for k in imp_names if k in only)
     rig = ForceRig(seed=seed)
+    bar = progress.Bar(len(track) + len(imp_names), "strategies", "run")
     for name, (factory, what) in track.items():
         t0 = time.perf_counter()
         tr = rig.run(factory(), tracking_profile, 6.0, approach_speed=APPROACH_TRACKING).arrays()
@@ -200,6 +202,7 @@ def run_all(quick: bool = False, seed: int = 0, log=print, only=None, k_v: float
         res["tracking"][name] = m
         res["traces"][f"tracking/{name}"] = tr
         log(f"tracking {name:28s} {time.perf_counter() - t0:5.1f} s  {m}")
+        bar.update()
     allc = dict(cases(k_v))
     allc.update(paper_kv_cases())
     for name in imp_names:
@@ -209,6 +212,8 @@ def run_all(quick: bool = False, seed: int = 0, log=print, only=None, k_v: float
         res["impact"][name] = m
         res["traces"][f"impact/{name}"] = tr
         log(f"impact   {name:28s} {time.perf_counter() - t0:5.1f} s  {m}")
+        bar.update()
+    bar.close()
     return res
 
 
@@ -368,7 +373,7 @@ def main(argv=None) -> dict:
     (out / "results.md").write_text(md)
     (out / "results.json").write_text(json.dumps({k: res[k] for k in ("tracking", "impact")}, indent=1))
     made = plots(res, out)
-    print("wrote", ", ".join(["results.md", "results.json"] + made), "to", out)
+    progress.done([out / f for f in ["results.md", "results.json"] + made])
     return res
 
 

@@ -15,6 +15,7 @@ import json
 
 import numpy as np
 
+from force_graph import progress
 from experiments.common.output import add_out_argument, out_dir
 from opspace_controller.strategies.velocity import (NSampleVelocity, contact_closed_loop, damping_ratio,
                                                     phase_lag_deg)
@@ -99,6 +100,7 @@ def main(argv=None) -> dict:
     print_table(res)
     (out / "velocity_study.json").write_text(json.dumps(res, indent=1))
     plot(res, out)
+    progress.done([out])
     return res
 
 

@@ -143,3 +143,20 @@ def test_done_prints_even_with_progress_off(monkeypatch, capsys):
     monkeypatch.setenv(progress.ENV, "0")
     progress.done(None)
     assert capsys.readouterr().out == "outputs in: (no files: the results are printed above)\n"
+
+
+def test_bar_note_is_built_only_when_a_line_is_drawn():
+    buf, clock = io.StringIO(), FakeClock()
+    calls = []
+
+    def note():
+        calls.append(1)
+        return "phase 3, F_z -10.0 N"
+
+    bar = progress.Bar(2.0, "demo", "s", precision=1, stream=buf, clock=clock, interval_s=5.0)
+    for k in range(1, 11):
+        clock.t += 1.0
+        bar.set(k * 0.2, note=note)
+    bar.close()
+    assert len(calls) == 3  # lines at 5 s and 10 s of clock, and the final one
+    assert lines(buf)[-1] == "demo: 100% 2.0/2.0 s (10 s, phase 3, F_z -10.0 N)"
