@@ -393,3 +393,11 @@ def add_set_bool(node, name: str, action: Callable[[bool], object]) -> Service:
         resp.success, resp.message = _outcome(action, bool(req.data))
         return resp
     return node.create_service("std_srvs/srv/SetBool", name, handle)
+
+
+def add_arm_with_token(node, name: str, action: Callable[[str], object]) -> Service:
+    """Serve ``action(token)`` as force_graph_msgs/srv/Arm on ``name`` (e.g. ``~/arm_with_token``)."""
+    def handle(req, resp):
+        resp.success, resp.message = _outcome(action, str(req.token))
+        return resp
+    return node.create_service("force_graph_msgs/srv/Arm", name, handle)

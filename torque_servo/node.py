@@ -3,9 +3,16 @@
 In: joint_torque_command (gamma_d [N m], one writer), joint_torque_sensors/raw (V_s [V], gamma = V_s/g_s,
 eq 18), joint_states (motor speed for friction comp).  Out: actuator_command (U [V], eq 17, stamped with
 the sensor sample it answers).  realtime: a timer runs the law on the latest sample; lockstep: one
-command per sensor sample t_k once its joint state and a command stamped >= t_k are in.  Watchdog:
-stale command or sensor -> ramp to 0 V.  A refused input (NaN/inf, wrong length or names, |V_s| beyond
-the ADC range, a foreign writer, a stamp no sample has) is counted and changes no state.
+command per sensor sample t_k once its joint state and a command stamped >= t_k are in.  Watchdog
+(times in plant time, lockstep, or the node's clock): a command older than command_timeout periods
+-> robot puma560 (stale_command_action auto / gravity_hold): blend over ramp_time from the last good
+command to the safe hold g(q) - D q_dot (robot data + tool, D = hold_damping) and hold it until a
+fresh command arrives; if the joint states are older than joint_state_timeout too (or robot rig, or
+stale_command_action zero): ramp to 0 V over ramp_time.  Sensor older than sensor_timeout -> ramp
+to 0 V.  Arming: ~/arm (SetBool; disarmed -> exactly 0 V); with arm_token set the node starts
+disarmed and only ~/arm_with_token (force_graph_msgs/srv/Arm) with that token arms it.  A refused
+input (NaN/inf, wrong length or names, |V_s| beyond the ADC range, a foreign writer, a stamp no
+sample has, a wrong token) is counted and changes no state.
 """
 from __future__ import annotations
 
@@ -21,9 +28,10 @@ from force_graph.joints import JointOrder
 from force_graph.lockstep import ByStamp, LatestSample, LockstepAnswers
 from force_graph.node import Node, main_wrapper
 from force_graph.params import load_schema
-from force_graph.services import add_set_bool
+from force_graph.services import add_arm_with_token, add_set_bool
 from force_graph.startup import announce
-from torque_servo.build import CHECKS, SENSOR_RANGE_V, build, status, watchdog_log
+from torque_servo.arming import ArmGate
+from torque_servo.build import CHECKS, SENSOR_RANGE_V, JointStates, build, status, watchdog_log
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=CHECKS)
 
@@ -39,14 +47,17 @@ class TorqueServoNode(Node):
             JointOrder(p.joints, self.diagnostics, key) for key in ("rejected", "rejected_sensor", "rejected_states"))
         b = build(p, watchdog_log(self.get_logger(), self.diagnostics, p.ramp_time))   # law, g_s, N, watchdog
         self.law, self.g_s, self.gear, self.wd, self.servo = b.law, b.g_s, b.gear, b.wd, b.servo
-        self.tau_d, self.cons, self._w, self._cmd_seen = np.zeros(b.n), np.zeros(b.n, dtype=bool), None, -1
+        self.tau_d, self.cons, self._js, self._cmd_seen = np.zeros(b.n), np.zeros(b.n, dtype=bool), None, -1
+        self.js_in = JointStates(self._state_order, self.gear, b.hold is not None)  # (N q_dot, q, q_dot)
         self.latest, self._vel, self._sensor_stamps = LatestSample(self.diagnostics), ByStamp(), ByStamp()
         self.future_ns, self.seq, self.loop_report = b.future_ns, 0, LoopReport()
         self.lockstep = LockstepAnswers(self._answer, self.cmd_wait, self.diagnostics, self.get_logger().warn)
         cmd_sub = self.create_subscription("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
                                            self._on_command, qos.DEFAULT)
-        self.authority, self.armed = CommandAuthority(self, cmd_sub, p.command_source), True
-        add_set_bool(self, "~/arm", self._arm)                     # std_srvs/SetBool: disarmed -> 0 V
+        self.authority = CommandAuthority(self, cmd_sub, p.command_source)
+        self.arming = ArmGate(p.arm_token, self.diagnostics, self.get_logger().warn, self.law.reset)
+        add_set_bool(self, "~/arm", self.arming.set_bool)          # std_srvs/SetBool: disarmed -> 0 V
+        add_arm_with_token(self, "~/arm_with_token", self.arming.with_token)    # force_graph_msgs/srv/Arm
         self.create_subscription("force_graph_msgs/msg/TorqueSensorVoltages", "joint_torque_sensors/raw",
                                  self._on_sensor, qos.DEFAULT)
         self.states = self.create_subscription("sensor_msgs/msg/JointState", "joint_states", self._on_states)
@@ -55,11 +66,14 @@ class TorqueServoNode(Node):
             self.lockstep.need("command", lambda s: self._cmd_seen >= s, degrade=True)
         # the writer last: a lockstep plant that sees it has (very likely) matched our readers already
         self.pub = self.create_publisher("force_graph_msgs/msg/ActuatorCommand", "actuator_command", qos.COMMANDS)
-        self.diagnostics.counters.update(dict.fromkeys(("rejected_sensor", "rejected_stamp", "watchdog_trips"), 0))
+        self.diagnostics.counters.update(dict.fromkeys(("rejected_sensor", "rejected_stamp", "watchdog_trips",
+                                                        "safe_holds", "safe_hold_ramps"), 0))
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
         self.loop = self.create_timer(1.0 / rate if self.mode == "realtime" else 0.005, self._tick)
-        announce(self, f"mode {self.mode}, {rate:g} Hz, {p.robot} ({p.preset})", "commands and sensor samples")
+        announce(self, f"mode {self.mode}, {rate:g} Hz, {p.robot} ({p.preset}), stale command -> "
+                 + ("safe hold" if b.hold is not None else "0 V") + ("" if self.arming.armed else
+                 ", DISARMED until ~/arm_with_token"), "commands and sensor samples")
 
     def _on_command(self, msg) -> None:
         if not self.authority.admit(msg):
@@ -97,19 +111,23 @@ class TorqueServoNode(Node):
             self.wd.sensor_received(self.now())
 
     def _on_states(self, msg) -> None:
-        vel = self._state_order.take(msg.name, msg.velocity)
-        if vel is None:
+        js = self.js_in.take(msg)
+        if js is None:
             return
         if self.mode == "lockstep":
-            self._vel.put(stamp_to_ns(msg.header.stamp), self.gear * vel)
+            self._vel.put(stamp_to_ns(msg.header.stamp), js)
             self.lockstep.poll()
         else:
-            self._w = self.gear * vel
+            self._js = js
+            self.wd.states_received(self.now())
 
     def _answer(self, s: int, item) -> None:
         tau_m, src = item
         self.wd.sensor_received(s * 1e-9)
-        self._publish(s, self.servo(s * 1e-9, self.tau_d, self.cons, tau_m, self._vel.pop(s)), src)
+        js = self._vel.pop(s)
+        if js is not None:
+            self.wd.states_received(s * 1e-9)
+        self._publish(s, self.servo(s * 1e-9, self.tau_d, self.cons, tau_m, js), src)
 
     def _tick(self) -> None:
         """Realtime: one control period on the latest sample.  Lockstep: answer samples whose wait ran out."""
@@ -119,17 +137,11 @@ class TorqueServoNode(Node):
         sample, fresh = self.latest.take()
         if sample is not None:                              # else nothing to stamp an answer with yet
             stamp, tau_m, src = sample
-            u = self.servo(self.now(), self.tau_d, self.cons, tau_m, self._w)
+            u = self.servo(self.now(), self.tau_d, self.cons, tau_m, self._js)
             self._publish(stamp, u, src if fresh else None)
 
-    def _arm(self, on: bool) -> str:
-        """Disarmed: every answer is exactly 0 V and the law is reset (bumpless when re-armed)."""
-        self.armed = on
-        self.law.reset()
-        return "armed" if on else "disarmed: 0 V"
-
     def _publish(self, stamp: int, u: np.ndarray, src: int | None) -> None:
-        u = u if self.armed else np.zeros_like(u)
+        u = u if self.arming.armed else np.zeros_like(u)      # disarmed: exactly 0 V, law reset
         msg = self.pub.msg_type(name=list(self.joints.names), voltage=u.tolist(), sequence=self.seq)
         ns_to_stamp(stamp, msg.header.stamp)
         self.pub.publish(msg)
@@ -139,7 +151,7 @@ class TorqueServoNode(Node):
     def _report(self) -> None:
         self.authority.check_writers()
         self.loop_report.report(self.diagnostics, self.seq, self.loop)
-        status(self.diagnostics, self.servo, self.seq, self.mode, self.joints.rejected())
+        status(self.diagnostics, self.servo, self.seq, self.mode, self.joints.rejected(), self.arming.armed)
 
 
 def main(argv=None) -> int:

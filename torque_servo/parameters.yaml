@@ -16,7 +16,19 @@ command_timeout: {type: float, default: 3.0, unit: periods, range: [1.0, 10000.0
                   description: "age of the last valid command that trips the watchdog"}
 sensor_timeout: {type: float, default: 0.0, unit: s, range: [0.0, 10.0],
                  description: "age of a stale torque sensor sample (0: 10 periods, at least 10 ms)"}
-ramp_time: {type: float, default: 0.05, unit: s, range: [0.001, 10.0], description: "ramp to zero torque"}
+ramp_time: {type: float, default: 0.05, unit: s, range: [0.001, 10.0],
+            description: "ramp to zero torque, or blend from the last command into the safe hold"}
+stale_command_action: {type: str, default: auto, choices: [auto, zero, gravity_hold],
+                       description: "command stale: zero = ramp to 0 V; gravity_hold = blend to g(q) - D q_dot and hold until a fresh command (puma560 only); auto = gravity_hold for puma560, zero for rig"}
+hold_damping: {type: list, default: [], unit: N m s/rad, range: [0.0, 10000.0],
+               description: "safe hold's joint damping D per joint ([]: hold_damping_rate x diag M(q_home))"}
+hold_damping_rate: {type: float, default: 20.0, unit: 1/s, range: [0.0, 1000.0],
+                    description: "default hold damping: D = hold_damping_rate x diag M(q_home) of the robot data"}
+hold_tool: {type: bool, default: true, description: "safe hold: g(q) includes the tool (robot_models ToolParams)"}
+joint_state_timeout: {type: float, default: 0.0, unit: s, range: [0.0, 10.0],
+                      description: "age of a stale joint state: the safe hold then ramps to 0 V (0: 10 periods, at least 10 ms)"}
+arm_token: {type: str, default: "",
+            description: "non-empty: start disarmed (0 V); only ~/arm_with_token with this token arms ('' = no token, armed at start)"}
 lockstep_command_wait: {type: float, default: 0.5, unit: s, range: [0.0, 60.0],
                         description: "lockstep: wall time to wait for the command of a sample (0: never wait)"}
 command_source: {type: str, default: "",

@@ -4,8 +4,10 @@
   the coefficients it has are older than ``coefficients_max_age`` (plant time);
 - force_sensor_driver gone (z force-controlled) -> it holds once the wrench is older than
   ``wrench_max_age``;
-- opspace_controller gone -> torque_servo's watchdog: exactly 0 V on every joint from
-  (command_timeout + 1) T + ramp_time after the last command (plant time).
+- opspace_controller gone -> torque_servo's watchdog blends into its safe hold (gravity compensation
+  with damping, the PUMA's default ``stale_command_action``) within (command_timeout + 1) T +
+  ramp_time after the last command (plant time) and keeps driving the amplifiers; the arm stays up
+  (bounds and the old zero-volt behaviour, which lets it fall: test_safe_hold.py).
 The other nodes stay up in every case.
 """
 import signal
@@ -61,7 +63,8 @@ def test_kill_a_node_of_the_arm_graph(graph, domain_id, victim):
             t_last = max(cmds)
             probe.spin(until=lambda: act and act[-1][0] > t_last + STATED_NS + 100 * T_NS, timeout=120)
             after = [u for s, u in act if s > t_last + STATED_NS]
-            assert len(after) > 50 and all(u == (0.0,) * 6 for u in after), after[:3]
+            assert len(after) > 50 and all(u != (0.0,) * 6 for u in after), after[:3]    # held, not limp
+            assert any("blending into the safe hold" in line for line in procs["torque_servo"].lines)
         else:
             t_last = max(coeffs if victim == "dynamics_coefficients" else wrenches)
             bound = t_last + int(MAX_AGE * 1e9) + 2 * T_NS
