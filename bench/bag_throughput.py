@@ -28,6 +28,7 @@ from pathlib import Path
 
 from rosbags.typesys import Stores, get_typestore
 
+from force_graph import progress
 from force_graph.bag import BagWriter, read_raw
 from force_graph.qos import SENSOR_DATA
 
@@ -196,7 +197,8 @@ def main() -> None:
     if args.dds or args.dds_only:
         root = Path(tempfile.mkdtemp(prefix="bag_bench_dds_"))
         try:
-            r = bench_dds(args.seconds, args.rate, root, args.domain, args.realtime)
+            with progress.Bar(1, "recording over DDS", "run"):  # one step: the recorder process's whole run
+                r = bench_dds(args.seconds, args.rate, root, args.domain, args.realtime)
         finally:
             shutil.rmtree(root)
         print(
@@ -205,6 +207,7 @@ def main() -> None:
             f"{r['msgs_per_s']:.0f} msgs/s, recorder CPU {r['cpu_us_per_msg']:.1f} us/msg "
             f"({r['core_pct']:.0f} % of a core), queue peak {r['queue_peak']}, {r['mib']:.2f} MiB (zstd)"
         )
+    progress.done(None, note="bags written to temporary folders, removed", file=sys.stderr)
 
 
 def bench_in_process(args: argparse.Namespace) -> None:
@@ -222,9 +225,9 @@ def bench_in_process(args: argparse.Namespace) -> None:
     )
     root = Path(tempfile.mkdtemp(prefix="bag_bench_"))
     try:
-        for compression in ("zstd", "lz4", "none"):
+        for compression in progress.track(("zstd", "lz4", "none"), "writer per compression", "run"):
             r = bench(stream, args.seconds, compression, root)
-            print(
+            progress.echo(
                 f"{compression:<12}{r['msgs_per_s']:>10.0f}{r['mb_per_s']:>8.2f}{r['cpu_us_per_msg']:>12.2f}"
                 f"{args.rate * r['cpu_us_per_msg'] * 1e-4:>8.1f}"
                 f"{r['mib_per_minute']:>9.2f}{r['ratio']:>7.2f}{r['read_msgs_per_s']:>13.0f}"

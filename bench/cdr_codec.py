@@ -8,9 +8,10 @@ Prints microseconds per call for the message types on the graph's hot paths.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
-from force_graph import cdr, convert, msgs
+from force_graph import cdr, convert, msgs, progress
 
 
 def _per_call_us(fn, n: int) -> float:
@@ -41,7 +42,7 @@ def main() -> None:
     store = msgs.typestore()
     print("| type | bytes | force_graph.cdr ser / de [us] | cyclonedds ser / de [us] | rosbags ser / de [us] |")
     print("|---|---|---|---|---|")
-    for msg in samples():
+    for msg in progress.track(samples(), "codecs", "type"):
         name = msgs.ros_type_of(msg)
         data = cdr.serialize(msg)
         rb = convert.to_rosbags(msg)
@@ -50,8 +51,9 @@ def main() -> None:
                _per_call_us(msg.serialize, n // 4), _per_call_us(lambda: cls.deserialize(data), n // 4),
                _per_call_us(lambda: store.serialize_cdr(rb, name), n // 4),
                _per_call_us(lambda: store.deserialize_cdr(data, name), n // 4)]
-        print(f"| {name} | {len(data)} | {row[0]:.1f} / {row[1]:.1f} | {row[2]:.1f} / {row[3]:.1f} | "
-              f"{row[4]:.1f} / {row[5]:.1f} |")
+        progress.echo(f"| {name} | {len(data)} | {row[0]:.1f} / {row[1]:.1f} | {row[2]:.1f} / {row[3]:.1f} | "
+                      f"{row[4]:.1f} / {row[5]:.1f} |")
+    progress.done(None, file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ import subprocess
 import sys
 import time
 
-from force_graph import dds_config
+from force_graph import dds_config, progress
 
 TYPES = {"WrenchStamped": "geometry_msgs/msg/WrenchStamped", "JointState(6)": "sensor_msgs/msg/JointState"}
 TOPIC = "/bench/cpu"
@@ -181,14 +181,14 @@ def main() -> int:
           "paced publish [us] | paced receive, waitset [us] | paced receive, listener [us] |")
     print("|---|---|---|---|---|---|---|")
     profiles = []
-    for label, ros_type in TYPES.items():
+    for label, ros_type in progress.track(TYPES.items(), "message types", "type"):
         b = {ex: burst(args.domain + 3 + i, ros_type, args.n, ex, args.profile)
              for i, ex in enumerate(("waitset", "listener"))}
         p = {ex: paced(args.domain + 1 + i, ros_type, ex, args.rate, args.seconds)
              for i, ex in enumerate(("waitset", "listener"))}
-        print(f"| {label} | {b['waitset']['publish_us']:.1f} | {b['waitset']['receive_us']:.1f} | "
-              f"{b['listener']['receive_us']:.1f} | {p['waitset']['publish_us']:.1f} | "
-              f"{p['waitset']['receive_us']:.1f} | {p['listener']['receive_us']:.1f} |", flush=True)
+        progress.echo(f"| {label} | {b['waitset']['publish_us']:.1f} | {b['waitset']['receive_us']:.1f} | "
+                      f"{b['listener']['receive_us']:.1f} | {p['waitset']['publish_us']:.1f} | "
+                      f"{p['waitset']['receive_us']:.1f} | {p['listener']['receive_us']:.1f} |", flush=True)
         profiles.append((label, b["waitset"]))
     print(f"burst: {args.n} messages, publish = publishing thread CPU, receive = receiving process CPU; paced: "
           f"{args.rate:.0f} Hz for {args.seconds:.0f} s, process CPU (all threads) per message incl. wake-ups "
@@ -197,6 +197,7 @@ def main() -> int:
         for label, b in profiles:
             print(f"\n--- {label} receive, waitset (burst, cProfile, tottime; publisher's profile on stderr) ---")
             pstats.Stats(b["receive_profile"]).sort_stats("tottime").print_stats(10)
+    progress.done(None, file=sys.stderr)
     return 0
 
 

@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 
-from force_graph import dds_config  # noqa: E402
+from force_graph import dds_config, progress  # noqa: E402
 
 TOPIC = "/bench/latency"
 TYPE = "geometry_msgs/msg/WrenchStamped"
@@ -197,9 +197,15 @@ def main() -> None:
     if args.role == "udp_sub":
         return role_udp_sub(args.port, args.expected)
 
-    c = run_ddsperf(args.domain, args.rate, args.seconds)
-    rows = [run_ours(args.domain + 1 + i, args.rate, args.seconds, ex) for i, ex in enumerate(args.executors)]
-    udp = run_python_udp(args.rate, min(args.seconds, 5.0), args.port)
+    with progress.Bar(2 + len(args.executors), "latency runs", "run") as bar:
+        c = run_ddsperf(args.domain, args.rate, args.seconds)
+        bar.update()
+        rows = []
+        for i, ex in enumerate(args.executors):
+            rows.append(run_ours(args.domain + 1 + i, args.rate, args.seconds, ex))
+            bar.update()
+        udp = run_python_udp(args.rate, min(args.seconds, 5.0), args.port)
+        bar.update()
     print(f"one-way latency, {TYPE} at {args.rate:.0f} Hz for {args.seconds:.0f} s, loopback "
           f"(command: {' '.join(sys.argv)}; load average {os.getloadavg()[0]:.1f}, {os.cpu_count()} cores)")
     print("| path | p50 [us] | p99 [us] | max [us] | samples | lost | CPU/msg pub [us] | CPU/msg sub [us] |")
@@ -227,6 +233,7 @@ def main() -> None:
         print("ddsperf not found (apt-get install cyclonedds-tools) - no C baseline")
     print("CPU/msg = process CPU time (user + system, all threads) over the run / messages: publisher incl. its "
           "timer wake-ups, subscriber from its first sample on")
+    progress.done(None, file=sys.stderr)
 
 
 if __name__ == "__main__":

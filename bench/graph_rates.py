@@ -43,7 +43,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from force_graph import qos  # noqa: E402
+from force_graph import progress, qos  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
 
@@ -251,11 +251,17 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     domain = int(os.environ.get("ROS_DOMAIN_ID", 100 + os.getpid() % 50))
     command = " ".join([Path(sys.executable).name, *sys.argv])
-    base = None if args.no_baselines else baselines(domain, min(args.seconds, 5.0))
-    results = [measure(domain, p, args.seconds, args.settle, not args.no_recorder, out) for p in args.presets]
+    with progress.Bar(len(args.presets) + (0 if args.no_baselines else 1), "graph rates", "run") as bar:
+        base = None if args.no_baselines else baselines(domain, min(args.seconds, 5.0))
+        bar.update()  # an update past the total (--no-baselines) only clamps
+        results = []
+        for p in args.presets:
+            results.append(measure(domain, p, args.seconds, args.settle, not args.no_recorder, out))
+            bar.update()
     text = table(results, base, command)
     print(text, flush=True)
     (out / "graph_rates.md").write_text(text + "\n")
+    progress.done([out], file=sys.stderr)  # stderr: stdout is the table, byte for byte
     return 0
 
 

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
 
+from force_graph import progress
 from force_graph.clock import ns_to_stamp
 from force_graph.launch import Graph
 from force_graph.node import Node
@@ -84,18 +86,23 @@ def main(argv=None) -> None:
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--seconds", type=float, default=3.0)
     a = ap.parse_args(argv)
+    bar = progress.Bar(3, "opspace step", "part")
     r = in_process(a.n)
-    print(f"{'routine':44s} {'p50 [us]':>10s} {'p99 [us]':>10s}   target / 1993 MC3200")
-    print(f"{'coefficient update (J A Lambda Jbar B~ C~ g)':44s} {r['coefficient_update_us'][0]:10.1f} "
-          f"{r['coefficient_update_us'][1]:10.1f}   < 100 us p50")
-    print(f"{'servo step (eq. 47, force + motion)':44s} {r['servo_step_us'][0]:10.1f} {r['servo_step_us'][1]:10.1f}"
-          f"   < 50 us p50")
+    bar.update()
+    progress.echo(f"{'routine':44s} {'p50 [us]':>10s} {'p99 [us]':>10s}   target / 1993 MC3200")
+    progress.echo(f"{'coefficient update (J A Lambda Jbar B~ C~ g)':44s} {r['coefficient_update_us'][0]:10.1f} "
+                  f"{r['coefficient_update_us'][1]:10.1f}   < 100 us p50")
+    progress.echo(f"{'servo step (eq. 47, force + motion)':44s} {r['servo_step_us'][0]:10.1f} "
+                  f"{r['servo_step_us'][1]:10.1f}   < 50 us p50")
     for k, v in MC3200_US.items():
-        print(f"{'MC3200 ' + k:44s} {v:10.0f}")
+        progress.echo(f"{'MC3200 ' + k:44s} {v:10.0f}")
     domain = int(os.environ.get("ROS_DOMAIN_ID", str(150 + os.getpid() % 50)))
     for rate in (500.0, 1000.0):
-        print(f"dynamics_coefficients process asked for {rate:.0f} Hz: {node_rate(rate, a.seconds, domain):.0f} Hz "
-              "received")
+        achieved = node_rate(rate, a.seconds, domain)
+        bar.update()
+        progress.echo(f"dynamics_coefficients process asked for {rate:.0f} Hz: {achieved:.0f} Hz received")
+    bar.close()
+    progress.done(None, file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,10 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from force_graph import progress  # noqa: E402
+
 CONTROL = "/actuator_command"
 CONTROL_TYPE = "force_graph_msgs/msg/ActuatorCommand"
 FLOOD = "/flood"
@@ -111,7 +115,11 @@ def run(seconds: float, flood: bool, out: Path, rate_hz: float = 1000.0, depth: 
         ctl = graph.start_command(me + ["--role", "control", "--count", str(count), "--rate", str(rate_hz),
                                         "--control-depth", str(depth)],
                                   "control")
-        graph.wait_for_exit(ctl, seconds * 3 + 30)
+        t0 = time.monotonic()
+        with progress.Bar(seconds, "control traffic", "s", precision=1) as bar:  # the publisher's wall time
+            graph.wait(lambda: bar.set(min(time.monotonic() - t0, seconds)) or not ctl.alive, seconds * 3 + 30,
+                       "the control publisher to finish")
+        graph.wait_for_exit(ctl, 30)
         if flood:
             graph.wait_for_exit(fl, 30)
         graph.stop(rec, timeout=60)
@@ -167,11 +175,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"distinct sequence numbers of {CONTROL} in the bag: {r['distinct_sequences']}")
         print("recorder said:")
         for ln in r["recorder"]:
-            if not ln.startswith(("subscribed", "recording to")):
+            if not ln.startswith(("subscribed", "recording to", "recording: ", "outputs in:")):
                 print(f"  {ln}")
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+    progress.done([out / "flood_bag"] if tmp is None else None,
+                  note="" if tmp is None else "the bag was in a temporary folder, removed", file=sys.stderr)
     return 0
 
 

@@ -22,6 +22,7 @@ import pinocchio as pin
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from force_graph import progress  # noqa: E402
 from force_sensor_driver import LordStream, LordStreamConfig, SgtoftConfig, SgtoftDriver  # noqa: E402
 from opspace_controller.strategies import (CartesianPD, ImpedanceFull, ImpedanceSteadyState, Integral,  # noqa: E402
                                            JointPID, PDFiltered, Proportional, ResolvedAcceleration,
@@ -36,6 +37,12 @@ PAPER_US = {
     "imp()": 550, "impct()": 1200, "from320s()": 63, "to320s()": 48,
 }
 DT = 1.0 / 300.0
+N_ROUTINES = 15 + 8 + 1
+"""Rows :func:`build_rows` times (Fig 3 routines, strategy steps, servo period): the progress bar's total."""
+
+
+_status: list = []
+"""The status line of a running :func:`build_rows` (routines timed so far), if any."""
 
 
 def time_us(fn, reps: int, batches: int) -> float:
@@ -47,6 +54,8 @@ def time_us(fn, reps: int, batches: int) -> float:
         for _ in range(reps):
             fn()
         out.append((time.perf_counter_ns() - t0) / reps / 1e3)
+    for line in _status:  # after the timed calls: never inside a measurement
+        line.update(1)
     return float(np.median(out))
 
 
@@ -88,6 +97,16 @@ def state_from(arm, x, j, f=None, lam=None):
 
 
 def build_rows(reps: int, batches: int) -> list[tuple[str, float, str]]:
+    """The table rows (routine, ours [us], what we time), with a progress bar on stderr while timing."""
+    with progress.Bar(N_ROUTINES, "routine timing", "routine") as bar:
+        _status.append(bar)
+        try:
+            return _build_rows(reps, batches)
+        finally:
+            _status.remove(bar)
+
+
+def _build_rows(reps: int, batches: int) -> list[tuple[str, float, str]]:
     arm = Arm()
     stream = LordStream(LordStreamConfig(seed=1))
     drv = SgtoftDriver(SgtoftConfig.from_calibration(stream.calibration, auto_tare=False))
@@ -180,6 +199,7 @@ def main(argv=None) -> list:
         print(f"{name:<34} {paper if paper is not None else '':>11} {us:10.1f}  {what}")
     print(f"{'from320s() / to320s()':<34} {'63 / 48':>11} {'-':>10}  joint I/O over DDS: bench/dds_latency.py")
     print("(Python 3 + numpy + Pinocchio, one core; the machine may be loaded: figures are indicative)")
+    progress.done(None, file=sys.stderr)
     return rows
 
 

@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 
+from force_graph import progress
 from force_sensor_driver import (LordStream, LordStreamConfig, LowPassConfig, SgtoftConfig,
                                  SgtoftDriver, schedule_stats, tool_weight_wrench)
 
@@ -187,57 +188,65 @@ def main(argv=None) -> int:
     ap.add_argument("--graph", type=float, default=5.0, help="steady-state span per node-process case, s (0: skip)")
     ap.add_argument("--domain", type=int, default=187, help="private DDS domain id for the graph run")
     args = ap.parse_args(argv)
+    bar = progress.Bar(3 + (args.realtime > 0.0) + (len(GRAPH_CASES) if args.graph > 0.0 else 0), "sensor stream",
+                       "part")
 
-    print("== emulated schedule (%.1f s of sensor clock) ==" % args.sim_seconds)
-    print(f"{'preset':<14}{'sets/s':>10}{'transfers/s':>13}{'jit p50 us':>12}{'jit p99 us':>12}"
-          f"{'gap us':>9}{'clump us':>10}{'duty':>7}")
+    progress.echo("== emulated schedule (%.1f s of sensor clock) ==" % args.sim_seconds)
+    progress.echo(f"{'preset':<14}{'sets/s':>10}{'transfers/s':>13}{'jit p50 us':>12}{'jit p99 us':>12}"
+                  f"{'gap us':>9}{'clump us':>10}{'duty':>7}")
     for name, cfg, st in schedule_rows(args.sim_seconds):
-        print(f"{name:<14}{st.set_rate_hz:>10.2f}{st.transfers_per_s:>13.1f}"
-              f"{st.jitter_p50_s * 1e6:>12.3f}{st.jitter_p99_s * 1e6:>12.3f}"
-              f"{st.mean_gap_s * 1e6:>9.1f}{st.mean_clump_s * 1e6:>10.1f}{st.duty:>7.2f}")
-    print("paper (Figs 5-6, sec. 5.5): 416 sets/s, 3328 transfers/s, gap A+B+C+D = 120-245 us")
+        progress.echo(f"{name:<14}{st.set_rate_hz:>10.2f}{st.transfers_per_s:>13.1f}"
+                      f"{st.jitter_p50_s * 1e6:>12.3f}{st.jitter_p99_s * 1e6:>12.3f}"
+                      f"{st.mean_gap_s * 1e6:>9.1f}{st.mean_clump_s * 1e6:>10.1f}{st.duty:>7.2f}")
+    progress.echo("paper (Figs 5-6, sec. 5.5): 416 sets/s, 3328 transfers/s, gap A+B+C+D = 120-245 us")
+    bar.update()
 
-    print("\n== CPU per set, %d sets, this machine, one thread ==" % args.sets)
-    print(f"{'routine':<34}{'p50 us':>9}{'p99 us':>9}{'load @416Hz':>13}{'load @7kHz':>12}")
+    progress.echo("\n== CPU per set, %d sets, this machine, one thread ==" % args.sets)
+    progress.echo(f"{'routine':<34}{'p50 us':>9}{'p99 us':>9}{'load @416Hz':>13}{'load @7kHz':>12}")
     for order in (0, 2):
         acq, drv, lag = cpu_per_set(args.sets, order)
+        bar.update()
         label = f"SgtoftDriver.process (filter {order})"
-        print(f"{label:<34}{drv[0]:>9.1f}{drv[1]:>9.1f}{drv[0] * 416e-6:>12.2%}"
-              f"{drv[0] * 7000e-6:>12.2%}")
+        progress.echo(f"{label:<34}{drv[0]:>9.1f}{drv[1]:>9.1f}{drv[0] * 416e-6:>12.2%}"
+                      f"{drv[0] * 7000e-6:>12.2%}")
         if order == 0:
-            print(f"{'LordStream.acquire (emulator)':<34}{acq[0]:>9.1f}{acq[1]:>9.1f}"
-                  f"{acq[0] * 416e-6:>12.2%}{acq[0] * 7000e-6:>12.2%}")
+            progress.echo(f"{'LordStream.acquire (emulator)':<34}{acq[0]:>9.1f}{acq[1]:>9.1f}"
+                          f"{acq[0] * 416e-6:>12.2%}{acq[0] * 7000e-6:>12.2%}")
         else:
-            print(f"  (2nd-order 30 Hz low-pass adds a DC lag of {lag * 1e3:.2f} ms)")
-    print(f"{'paper sgtoft() on MC3200 (Fig 3)':<34}{PAPER_SGTOFT_US:>9.1f}{'':>9}"
-          f"{PAPER_SGTOFT_US * 416e-6:>12.2%}")
-    print(f"{'paper interrupts on 68020 (5.5)':<34}{PAPER_TRANSFER_US:>9.1f}{'/xfer':>9}"
-          f"{PAPER_TRANSFER_US * 3328e-6:>12.2%}   (paper: 'at least {PAPER_INTERRUPT_LOAD:.0%}')")
+            progress.echo(f"  (2nd-order 30 Hz low-pass adds a DC lag of {lag * 1e3:.2f} ms)")
+    progress.echo(f"{'paper sgtoft() on MC3200 (Fig 3)':<34}{PAPER_SGTOFT_US:>9.1f}{'':>9}"
+                  f"{PAPER_SGTOFT_US * 416e-6:>12.2%}")
+    progress.echo(f"{'paper interrupts on 68020 (5.5)':<34}{PAPER_TRANSFER_US:>9.1f}{'/xfer':>9}"
+                  f"{PAPER_TRANSFER_US * 3328e-6:>12.2%}   (paper: 'at least {PAPER_INTERRUPT_LOAD:.0%}')")
 
     if args.realtime > 0.0:
         rate, late, dev, n = paced_run(args.realtime)
-        print("\n== paced wall-clock run, %.1f s, %d sets ==" % (args.realtime, n))
-        print(f"achieved set rate     {rate:10.2f} Hz   (target 416)")
-        print(f"wake-up lateness      p50 {late[0] * 1e6:8.1f} us   p99 {late[1] * 1e6:8.1f} us")
-        print(f"inter-set jitter      p50 {dev[0] * 1e6:8.1f} us   p99 {dev[1] * 1e6:8.1f} us")
+        bar.update()
+        progress.echo("\n== paced wall-clock run, %.1f s, %d sets ==" % (args.realtime, n))
+        progress.echo(f"achieved set rate     {rate:10.2f} Hz   (target 416)")
+        progress.echo(f"wake-up lateness      p50 {late[0] * 1e6:8.1f} us   p99 {late[1] * 1e6:8.1f} us")
+        progress.echo(f"inter-set jitter      p50 {dev[0] * 1e6:8.1f} us   p99 {dev[1] * 1e6:8.1f} us")
 
     if args.graph > 0.0:
-        print("\n== graph run: force_sensor_driver process over DDS, %.1f s per case ==" % args.graph)
-        print(f"{'case':<22}{'sets/s':>8}{'stamp/s':>9}{'xfer/s':>8}{'jit p50':>9}{'jit p99':>9}"
-              f"{'wrench/s':>9}{'age p50':>9}{'age p99':>9}{'cpu/set':>9}{'proc/set':>9}{'load':>6}")
-        print(f"{'':<22}{'':>8}{'':>9}{'':>8}{'us':>9}{'us':>9}{'':>9}{'ms':>9}{'ms':>9}{'us':>9}{'us':>9}{'':>6}")
+        progress.echo("\n== graph run: force_sensor_driver process over DDS, %.1f s per case ==" % args.graph)
+        progress.echo(f"{'case':<22}{'sets/s':>8}{'stamp/s':>9}{'xfer/s':>8}{'jit p50':>9}{'jit p99':>9}"
+                      f"{'wrench/s':>9}{'age p50':>9}{'age p99':>9}{'cpu/set':>9}{'proc/set':>9}{'load':>6}")
+        progress.echo(f"{'':<22}{'':>8}{'':>9}{'':>8}{'us':>9}{'us':>9}{'':>9}{'ms':>9}{'ms':>9}{'us':>9}{'us':>9}{'':>6}")
         for label, params in GRAPH_CASES:
             r = graph_run(args.graph, args.domain, params)
-            print(f"{label:<22}{r['rate']:>8.1f}{r['stamp_rate']:>9.1f}{r['transfers']:>8.0f}"
-                  f"{r['jit'][0] * 1e6:>9.0f}{r['jit'][1] * 1e6:>9.0f}{r['wrench_rate']:>9.1f}"
-                  f"{r['age'][0] * 1e3:>9.2f}{r['age'][1] * 1e3:>9.2f}{r['cpu_tick_us']:>9.1f}"
-                  f"{r['cpu_proc_us']:>9.1f}{r['load']:>6.0%}")
-        print(f"paper: 416 sets/s, 3328 transfers/s, sgtoft() {PAPER_SGTOFT_US:.0f} us/set on the MC3200, "
-              f"interrupt load >= {PAPER_INTERRUPT_LOAD:.0%} of the 68020")
-        print("cpu/set: node timer callback (thread CPU); proc/set and load: the whole node process")
+            bar.update()
+            progress.echo(f"{label:<22}{r['rate']:>8.1f}{r['stamp_rate']:>9.1f}{r['transfers']:>8.0f}"
+                          f"{r['jit'][0] * 1e6:>9.0f}{r['jit'][1] * 1e6:>9.0f}{r['wrench_rate']:>9.1f}"
+                          f"{r['age'][0] * 1e3:>9.2f}{r['age'][1] * 1e3:>9.2f}{r['cpu_tick_us']:>9.1f}"
+                          f"{r['cpu_proc_us']:>9.1f}{r['load']:>6.0%}")
+        progress.echo(f"paper: 416 sets/s, 3328 transfers/s, sgtoft() {PAPER_SGTOFT_US:.0f} us/set on the MC3200, "
+                      f"interrupt load >= {PAPER_INTERRUPT_LOAD:.0%} of the 68020")
+        progress.echo("cpu/set: node timer callback (thread CPU); proc/set and load: the whole node process")
 
-    print("\nrerun: cd /work/main && PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py "
-          + " ".join(sys.argv[1:]))
+    bar.close()
+    progress.echo("\nrerun: cd /work/main && PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py "
+                  + " ".join(sys.argv[1:]))
+    progress.done(None, file=sys.stderr)
     return 0
 
 

@@ -19,9 +19,12 @@ import argparse
 import cProfile
 import os
 import pstats
+import sys
 import time
 
 import numpy as np
+
+from force_graph import progress  # noqa: E402
 
 
 from sim_plant import (ContactEnvironment, Plane, Plant, PlantConfig,  # noqa: E402
@@ -37,8 +40,8 @@ def _time(step, n_periods: int) -> float:
 
 def _report(name: str, wall: float, sim_s: float, rate_hz: float) -> None:
     steps = sim_s * rate_hz
-    print(f"{name:34s} {steps / wall:10.0f} steps/s {wall / steps * 1e6:7.1f} us/step "
-          f"real-time factor {sim_s / wall:5.2f}x at {rate_hz / 1e3:g} kHz")
+    progress.echo(f"{name:34s} {steps / wall:10.0f} steps/s {wall / steps * 1e6:7.1f} us/step "
+                  f"real-time factor {sim_s / wall:5.2f}x at {rate_hz / 1e3:g} kHz")
 
 
 def _graph(args, u_gc: np.ndarray) -> None:
@@ -79,10 +82,10 @@ def _graph(args, u_gc: np.ndarray) -> None:
             wall = t_first[1] - t_first[0]
             d = diag.get("/sim_plant", {})
             _report("in graph, lockstep (DDS round trip)", wall, args.seconds, args.rate)
-            print(f"{'':34s} {n / wall:10.0f} control periods/s; node step_load "
-                  f"{d.get('step_load', '?')}, node RTF {d.get('real_time_factor', '?')}")
+            progress.echo(f"{'':34s} {n / wall:10.0f} control periods/s; node step_load "
+                          f"{d.get('step_load', '?')}, node RTF {d.get('real_time_factor', '?')}")
         else:
-            print("in graph, lockstep: no complete run\n" + "\n".join(proc.lines[-10:]))
+            progress.echo("in graph, lockstep: no complete run\n" + "\n".join(proc.lines[-10:]))
         g.stop(proc)
         diag.clear()
         count[0] = n + 1                    # the responder stays silent in realtime mode
@@ -90,9 +93,9 @@ def _graph(args, u_gc: np.ndarray) -> None:
         me.spin(until=lambda: float(diag.get("/sim_plant", {}).get("sim_time", 0)) >= args.seconds,
                 timeout=30 + 2 * args.seconds)
         d = diag.get("/sim_plant", {})
-        print(f"{'in graph, realtime':34s} real-time factor {d.get('real_time_factor', '?')}, "
-              f"step_load {d.get('step_load', '?')}, overruns {d.get('overruns', '?')} periods, "
-              f"dropped {d.get('dropped_periods', '?')} over {d.get('sim_time', '?')} s")
+        progress.echo(f"{'in graph, realtime':34s} real-time factor {d.get('real_time_factor', '?')}, "
+                      f"step_load {d.get('step_load', '?')}, overruns {d.get('overruns', '?')} periods, "
+                      f"dropped {d.get('dropped_periods', '?')} over {d.get('sim_time', '?')} s")
 
 
 def main() -> None:
@@ -104,12 +107,14 @@ def main() -> None:
     ap.add_argument("--graph", action="store_true", help="also run the sim_plant node through DDS")
     args = ap.parse_args()
     n = int(round(args.seconds / args.period))
+    bar = progress.Bar(4 + args.graph, "plant cases", "case")
 
     plant = Plant(PlantConfig(rate_hz=args.rate))
     q0 = plant.config.robot.q_home
     u = plant.gravity_comp_voltage(q0)
     _report("flexible PUMA, free space", _time(lambda: plant.step_control_period(u, args.period), n),
             args.seconds, args.rate)
+    bar.update()
 
     tip = plant.tool_tip_position()
     env = ContactEnvironment([Plane(point=(0, 0, tip[2]), stiffness=1e6, damping=2e3)])
@@ -120,18 +125,23 @@ def main() -> None:
     hits = []
     wall = _time(lambda: hits.append(touching.step_control_period(u_push, args.period).in_contact), n)
     _report("flexible PUMA, 1e6 N/m contact", wall, args.seconds, args.rate)
-    print(f"{'':34s} (in contact {100 * np.mean(hits):.0f} % of periods)")
+    progress.echo(f"{'':34s} (in contact {100 * np.mean(hits):.0f} % of periods)")
+    bar.update()
 
     rigid = Plant(PlantConfig(rate_hz=args.rate, rigid=True))
     _report("rigid PUMA, free space", _time(lambda: rigid.step_control_period(u, args.period), n),
             args.seconds, args.rate)
+    bar.update()
 
     rig = SingleJointRig(rate_hz=args.rate)
     _report("single-joint rig (Pfeffer)", _time(lambda: rig.step_control_period(1.0, args.period), n),
             args.seconds, args.rate)
+    bar.update()
 
     if args.graph:
         _graph(args, u)
+        bar.update()
+    bar.close()
 
     if args.profile:
         prof = cProfile.Profile()
@@ -139,6 +149,7 @@ def main() -> None:
         _time(lambda: plant.step_control_period(u, args.period), n // 4)
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(12)
+    progress.done(None, file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 
+from force_graph import progress  # noqa: E402
 from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.launch import Graph  # noqa: E402
 from force_graph.node import Node  # noqa: E402
@@ -97,6 +98,7 @@ def main() -> int:
             f"{'lat p99':>8} {'e2e p50':>8} {'e2e p99':>8} {'answered':>8} {'missed':>6} {'reused':>6} "
             f"{'plant RTF':>9} {'stale':>6} {'trips/s':>7}")
     rows = []
+    bar = progress.Bar(len(args.triggers) * len(args.rates), "torque loop", "run")
     for trigger in args.triggers:
       for rate in args.rates:
         r = measure(domain, rate, args.seconds, trigger=trigger, sensor_timeout=args.sensor_timeout)
@@ -108,10 +110,13 @@ def main() -> int:
                     f"{s.get('missed_samples', '?'):>6} {s.get('reused_samples', '?'):>6} "
                     f"{float(p.get('real_time_factor', 'nan')):9.3f} {p.get('stale_command_periods', '?'):>6} "
                     f"{r['trips_per_s']:7.2f}")
-        print(rows[-1] if len(rows) > 1 else head + "\n" + rows[-1], flush=True)
+        bar.update()
+        progress.echo(rows[-1] if len(rows) > 1 else head + "\n" + rows[-1], flush=True)
+    bar.close()
     print("times in ms; lat = servo's sensor-sample-written -> command-written (DDS source stamps); "
           "e2e = probe receives sample -> probe receives its command; missed/reused/stale are counts since start; "
           "trips/s = torque_servo watchdog trips per second in the window")
+    progress.done(None, file=sys.stderr)
     return 0
 
 

@@ -251,14 +251,15 @@ def track(items: Iterable[T], desc: str = "", unit: str = "it", total: float | N
             b.update(1)
 
 
-def echo(text: str, file: TextIO | None = None) -> None:
-    """Print a line without tearing a bar drawn on the terminal (``tqdm.write`` while one is shown)."""
+def echo(*values: object, sep: str = " ", end: str = "\n", file: TextIO | None = None, flush: bool = True) -> None:
+    """``print`` that does not tear a bar drawn on the terminal (``tqdm.write`` while one is shown)."""
     file = file if file is not None else sys.stdout
     if _active_tty:
-        _tqdm.tqdm.write(text, file=file)
+        text = sep.join(map(str, values)) + end
+        _tqdm.tqdm.write(text[:-1] if text.endswith("\n") else text, file=file, end="\n" if text.endswith("\n") else "")
         file.flush()
     else:
-        print(text, file=file, flush=True)
+        print(*values, sep=sep, end=end, file=file, flush=flush)
 
 
 def _shown(path: str | os.PathLike) -> str:
@@ -288,5 +289,5 @@ def done(outputs: str | os.PathLike | Iterable[str | os.PathLike] | None, *, not
     if note:
         shown = f"{shown} ({note})" if shown else note
     line = f"outputs in: {shown or '(no files: the results are printed above)'}"
-    echo(line, file)
+    echo(line, file=file)
     return line

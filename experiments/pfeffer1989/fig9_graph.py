@@ -162,7 +162,9 @@ def run_graph(n_half: int = 6, cases: dict | None = None, domain_id: int | None 
         info = {"wall_s": time.monotonic() - t0, "loop_wall_s": t_loop, "samples": n}
         if rec:
             g.stop(rec, timeout=15.0)
-            info["recorder"] = [line for line in rec.lines if "subscribed" not in line][-6:]
+            skip = ("recording: ", "outputs in:")  # its progress and outputs lines: not part of the summary
+            info["recorder"] = [line for line in rec.lines
+                                if "subscribed" not in line and not line.startswith(skip)][-6:]
     out = {ns: c.arrays(n) for ns, c in col.items()}
     out["_info"] = info
     return out

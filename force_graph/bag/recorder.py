@@ -331,7 +331,7 @@ def record(options: RecordOptions, *, domain_id: int | None = None, until: Calla
     out = log or progress.echo
     out(f"recording to {options.output}")
     line = None
-    if show_progress:
+    if show_progress and progress.enabled():
         line, text = progress.Status("recording"), status_text(recorder)
         node.create_timer(STATUS_PERIOD_S, lambda: line.update(text))
     # the listener thread gets the GIL back within 0.2 ms (default 5 ms) while the writer
