@@ -10,6 +10,9 @@ Foxglove bridge), waits until each is alive and its topics are matched, shows a 
 what it started.  Presets (``force_graph/presets/*.yaml``) and ``--config`` use the ROS 2
 params-file layout (``node: ros__parameters: {...}``); the config overrides the preset.
 ``--mode lockstep`` runs the graph on sim time, deterministic, as fast as the machine allows.
+A torque_servo ``arm_token`` in the preset or config starts the servo disarmed (0 V); once the graph is
+up, ``fgraph up`` arms it through ``/torque_servo/arm_with_token`` with that token and says so (the
+token itself is never printed).
 """
 from __future__ import annotations
 
@@ -74,6 +77,23 @@ def graph_parameters(preset: str, config: Path | None, mode: str) -> dict[str, d
     return params
 
 
+def arm_servo(params: dict[str, dict], node: Node, timeout: float = 10.0) -> str | None:
+    """Arm torque_servo with the ``arm_token`` of its parameters (force_graph_msgs/srv/Arm on
+    ``/torque_servo/arm_with_token``); None if no token is configured, else the line to print."""
+    from .services import ServiceTimeout
+    token = params.get("torque_servo", {}).get("arm_token", "")
+    if not token:
+        return None
+    client = node.create_client("force_graph_msgs/srv/Arm", "/torque_servo/arm_with_token")
+    try:
+        resp = client.call(client.request_type(token=str(token)), timeout=timeout)
+    except ServiceTimeout as exc:
+        return f"could not arm torque_servo with the arm_token of the configuration: {exc}"
+    if not resp.success:
+        return f"torque_servo refused the arm_token of the configuration: {resp.message}"
+    return "armed torque_servo with the arm_token of the configuration"
+
+
 class Status:
     """The live status line: node rates from /diagnostics, phase and force from /opspace/state."""
 
@@ -136,6 +156,9 @@ def up(args) -> int:
                 print("Foxglove bridge on ws://localhost:8765", flush=True)
             g.wait_for_topic("/joint_states", publishers=1, subscribers=3, timeout=60)
             g.wait_for_topic("/ft_sensor/wrench", publishers=1, subscribers=1, timeout=60)
+            armed = arm_servo(params, probe)
+            if armed:
+                print(armed, flush=True)
             print(f"graph up on domain {domain} ({args.preset}, {args.mode}); command it with e.g.\n"
                   "  fgraph topic pub /opspace/force_command geometry_msgs/msg/WrenchStamped "
                   "\"{header: {frame_id: base_link}, wrench: {force: {z: -10.0}}}\"\n"

@@ -18,6 +18,7 @@ torque_servo:
     robot: puma560
     rate: 500.0
     joints: [joint1, joint2, joint3, joint4, joint5, joint6]
+    # arm_token: "<token>"   # starts the servo disarmed (0 V); `fgraph up` then arms it with this token
 dynamics_coefficients:
   ros__parameters:
     rate: 100.0
