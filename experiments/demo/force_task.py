@@ -107,35 +107,35 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
         print(f"graph up on domain {domain}: sim_plant, force_sensor_driver, torque_servo, dynamics_coefficients, "
               f"opspace_controller, recorder ({time.monotonic() - t0:.1f} s)", flush=True)
         sent, start_pose, deadline = 0, None, time.monotonic() + timeout
-        bar = progress.Bar(duration, "force task, plant time", "s", precision=2)
-        while max(st, default=0) < n_ns:
-            g.check_alive()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"demo incomplete after {timeout} s: plant time {max(st, default=0) * 1e-9:.2f} s")
-            user.spin_once(0.02)
-            if not st:
-                continue
-            t_now = max(st) * 1e-9
-            if start_pose is None:
-                m = st[min(st)].pose
-                start_pose = (np.array([m.position.x, m.position.y, m.position.z]),
-                              (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w))
-            while sent < len(steps) and steps[sent].t <= t_now + 0.02:
-                s = steps[sent]
-                if s.what.startswith("task"):
-                    pubs["task"].publish(task_spec_msg(user, z_force=(s.what == "task_force")))
-                elif s.what == "pose":
-                    pubs["pose"].publish(_pose_msg(pubs["pose"], start_pose[0] + np.array(s.dx), start_pose[1]))
-                else:
-                    w = pubs["force"].msg_type()
-                    w.header.frame_id = "base_link"
-                    ns_to_stamp(int(round(s.t * 1e9)), w.header.stamp)
-                    w.wrench.force.z = s.fz
-                    pubs["force"].publish(w)
-                sent += 1
-            last = st[max(st)]
-            bar.set(t_now, note=lambda: f"phase {last.phase}, F_z {last.wrench_measured.force.z:6.2f} N")
-        bar.close()
+        with progress.Bar(duration, "force task, plant time", "s", precision=2) as bar:
+            while max(st, default=0) < n_ns:
+                g.check_alive()
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"demo incomplete after {timeout} s: "
+                                       f"plant time {max(st, default=0) * 1e-9:.2f} s")
+                user.spin_once(0.02)
+                if not st:
+                    continue
+                t_now = max(st) * 1e-9
+                if start_pose is None:
+                    m = st[min(st)].pose
+                    start_pose = (np.array([m.position.x, m.position.y, m.position.z]),
+                                  (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w))
+                while sent < len(steps) and steps[sent].t <= t_now + 0.02:
+                    s = steps[sent]
+                    if s.what.startswith("task"):
+                        pubs["task"].publish(task_spec_msg(user, z_force=(s.what == "task_force")))
+                    elif s.what == "pose":
+                        pubs["pose"].publish(_pose_msg(pubs["pose"], start_pose[0] + np.array(s.dx), start_pose[1]))
+                    else:
+                        w = pubs["force"].msg_type()
+                        w.header.frame_id = "base_link"
+                        ns_to_stamp(int(round(s.t * 1e9)), w.header.stamp)
+                        w.wrench.force.z = s.fz
+                        pubs["force"].publish(w)
+                    sent += 1
+                last = st[max(st)]
+                bar.set(t_now, note=lambda: f"phase {last.phase}, F_z {last.wrench_measured.force.z:6.2f} N")
         wall = time.monotonic() - t0
         plant.signal(signal.SIGINT)
         g.stop(plant)

@@ -135,25 +135,24 @@ def run(force_schedule, duration: float, domain_id: int | None = None, servo_rat
         sent = 0
         deadline = time.monotonic() + timeout
         t_loop = time.monotonic()
-        bar = progress.Bar(n * period, "whole graph, plant time", "s", precision=2)
-        while len([k for k in st if k <= n * int(period * 1e9)]) < int(duration * servo_rate) or \
-                max(st, default=0) < (n - 1) * int(period * 1e9):
-            g.check_alive()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"graph run incomplete after {timeout} s: {len(st)} states")
-            # publish the commands of the next 50 ms ahead (stamped: applied at their stamp)
-            t_now = max(st, default=0) * 1e-9
-            while sent < len(force_schedule) and force_schedule[sent][0] <= t_now + 0.05:
-                ts, fz = force_schedule[sent]
-                w = pub_f.msg_type()
-                w.header.frame_id = "base_link"
-                ns_to_stamp(int(round(ts * 1e9)), w.header.stamp)
-                w.wrench.force.z = float(fz)
-                pub_f.publish(w)
-                sent += 1
-            probe.spin_once(0.02)
-            bar.set(t_now)
-        bar.close()
+        with progress.Bar(n * period, "whole graph, plant time", "s", precision=2) as bar:
+            while len([k for k in st if k <= n * int(period * 1e9)]) < int(duration * servo_rate) or \
+                    max(st, default=0) < (n - 1) * int(period * 1e9):
+                g.check_alive()
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"graph run incomplete after {timeout} s: {len(st)} states")
+                # publish the commands of the next 50 ms ahead (stamped: applied at their stamp)
+                t_now = max(st, default=0) * 1e-9
+                while sent < len(force_schedule) and force_schedule[sent][0] <= t_now + 0.05:
+                    ts, fz = force_schedule[sent]
+                    w = pub_f.msg_type()
+                    w.header.frame_id = "base_link"
+                    ns_to_stamp(int(round(ts * 1e9)), w.header.stamp)
+                    w.wrench.force.z = float(fz)
+                    pub_f.publish(w)
+                    sent += 1
+                probe.spin_once(0.02)
+                bar.set(t_now)
         loop_wall = time.monotonic() - t_loop
         plant.signal(signal.SIGINT)
         g.stop(plant)

@@ -8,6 +8,7 @@ See ``experiments.pfeffer1989.fig9_graph`` for the synchronisation.
 """
 from __future__ import annotations
 
+import sys
 import time
 
 from experiments.pfeffer1989 import fig9_graph
@@ -16,7 +17,7 @@ from experiments.pfeffer1989 import fig9_graph
 def main(argv=None) -> int:
     t0 = time.monotonic()
     rc = fig9_graph.main(argv)
-    print(f"demo finished in {time.monotonic() - t0:.1f} s wall")
+    print(f"demo finished in {time.monotonic() - t0:.1f} s wall", file=sys.stderr)  # stdout ends with the outputs
     return rc
 
 
