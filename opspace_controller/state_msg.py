@@ -11,7 +11,7 @@ def fill_state(m, o, f_ref: np.ndarray, c, w_age: float, strategy: int) -> None:
     """Fill an OpspaceState (header stamp set by the caller) from a servo step ``o``; c = (stamp_ns,
     Coefficients) used, or None; w_age: age of the wrench used [s]."""
     m.header.frame_id = "base_link"
-    qx = pin.Quaternion(o.R)
+    qx = pin.Quaternion(np.asfortranarray(o.R, dtype=float))  # C-order leaks 80 B / call (eigenpy 3.13)
     m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(a) for a in o.x)
     m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = \
         (float(a) for a in qx.coeffs())

@@ -104,8 +104,9 @@ def rotation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     (Khatib 1987 sec. V): the rotation vector of R R_d^T, i.e. x_r - x_rd for small errors."""
     import pinocchio as pin
 
-    qa = pin.Quaternion(np.asarray(R, dtype=float))
-    qd = pin.Quaternion(np.asarray(R_d, dtype=float))
+    # column-major: eigenpy 3.13's Quaternion(3x3) leaks 80 B per call on a C-order array (issue 17.7)
+    qa = pin.Quaternion(np.asfortranarray(R, dtype=float))
+    qd = pin.Quaternion(np.asfortranarray(R_d, dtype=float))
     qe = qa * qd.conjugate()                     # error quaternion R R_d^T
     w, v = float(qe.w), np.array(qe.vec(), dtype=float)
     if w < 0.0:                                  # shortest rotation
