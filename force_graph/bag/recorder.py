@@ -344,6 +344,7 @@ def record(options: RecordOptions, *, domain_id: int | None = None, until: Calla
     finally:
         sys.setswitchinterval(switch)
         if line is not None:
+            line.update(text)  # the final state, also when stopped before the first status period
             line.close()
         summary = recorder.close()
     return summary
