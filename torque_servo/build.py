@@ -3,8 +3,6 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-import numpy as np
-
 from force_graph.params import Check
 from robot_models import TorqueSensorParams
 from torque_servo.full_arm import PUMA560_JOINTS, build_law
@@ -44,13 +42,16 @@ def build(p, on_transition) -> SimpleNamespace:
     hold = GravityHold.puma560(p.hold_tool, [float(d) for d in p.hold_damping], p.hold_damping_rate) \
         if hold_on else None
     return SimpleNamespace(law=law, g_s=g_s, gear=gear, wd=wd, n=len(p.joints), hold=hold,
+                           stale="safe hold" if hold_on else "0 V",
                            servo=GuardedServo(law, wd, len(p.joints), on_transition, hold),
                            future_ns=max(int(round(10e9 / p.rate)), 50_000_000))
 
 
 class JointStates:
-    """/joint_states for the servo: (motor speed N q_dot [rad/s] for friction compensation, and for
-    the safe hold the link q [rad], q_dot [rad/s]) in the node's joint order, or None if refused."""
+    """/joint_states for the servo: (motor speed N q_dot [rad/s] for friction compensation, link q [rad]
+    or None, link q_dot [rad/s]) in the node's joint order, or None if the velocities are refused.
+    q is read only for the safe hold; a state without (valid) positions still feeds the friction
+    compensation but is no joint state for the hold (a bad position is counted like a bad velocity)."""
 
     def __init__(self, order, gear, with_position: bool):
         self.order, self.gear, self.with_position = order, gear, with_position
@@ -59,8 +60,13 @@ class JointStates:
         vel = self.order.take(msg.name, msg.velocity)
         if vel is None:
             return None
-        pos = self.order.take(msg.name, msg.position) if self.with_position else np.zeros_like(vel)
-        return None if pos is None else (self.gear * vel, pos, vel)
+        pos = self.order.take(msg.name, msg.position) if self.with_position and len(msg.position) else None
+        return self.gear * vel, pos, vel
+
+    @staticmethod
+    def for_hold(js) -> bool:
+        """The state can feed the safe hold (it has positions)."""
+        return js is not None and js[1] is not None
     # future_ns: lockstep, the farthest plausible command stamp beyond the newest sample
 
 
@@ -80,6 +86,8 @@ def watchdog_log(logger, diagnostics, ramp_s: float):
     """The watchdog's state changes as log lines; a trip (ok -> safe_hold or ramping) is counted
     (watchdog_trips), and so is each safe hold (safe_holds) and each hold that had to ramp to 0 V
     (safe_hold_ramps)."""
+    diagnostics.counters.update(dict.fromkeys(("watchdog_trips", "safe_holds", "safe_hold_ramps"), 0))
+
     def on_transition(old: str, new: str, reason: str) -> None:
         if old == "ok" and new in ("safe_hold", "ramping"):
             diagnostics.count("watchdog_trips")

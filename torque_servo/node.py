@@ -66,14 +66,12 @@ class TorqueServoNode(Node):
             self.lockstep.need("command", lambda s: self._cmd_seen >= s, degrade=True)
         # the writer last: a lockstep plant that sees it has (very likely) matched our readers already
         self.pub = self.create_publisher("force_graph_msgs/msg/ActuatorCommand", "actuator_command", qos.COMMANDS)
-        self.diagnostics.counters.update(dict.fromkeys(("rejected_sensor", "rejected_stamp", "watchdog_trips",
-                                                        "safe_holds", "safe_hold_ramps"), 0))
+        self.diagnostics.counters.update(dict.fromkeys(("rejected_sensor", "rejected_stamp"), 0))
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
         self.loop = self.create_timer(1.0 / rate if self.mode == "realtime" else 0.005, self._tick)
-        announce(self, f"mode {self.mode}, {rate:g} Hz, {p.robot} ({p.preset}), stale command -> "
-                 + ("safe hold" if b.hold is not None else "0 V") + ("" if self.arming.armed else
-                 ", DISARMED until ~/arm_with_token"), "commands and sensor samples")
+        announce(self, f"mode {self.mode}, {rate:g} Hz, {p.robot} ({p.preset}), stale command -> {b.stale}"
+                 + ("" if self.arming.armed else ", DISARMED until ~/arm_with_token"), "commands and sensor samples")
 
     def _on_command(self, msg) -> None:
         if not self.authority.admit(msg):
@@ -119,13 +117,14 @@ class TorqueServoNode(Node):
             self.lockstep.poll()
         else:
             self._js = js
-            self.wd.states_received(self.now())
+            if JointStates.for_hold(js):
+                self.wd.states_received(self.now())
 
     def _answer(self, s: int, item) -> None:
         tau_m, src = item
         self.wd.sensor_received(s * 1e-9)
         js = self._vel.pop(s)
-        if js is not None:
+        if JointStates.for_hold(js):
             self.wd.states_received(s * 1e-9)
         self._publish(s, self.servo(s * 1e-9, self.tau_d, self.cons, tau_m, js), src)
 

@@ -188,7 +188,7 @@ class GuardedServo:
         if st.sensor_stale:
             return st.scale * self._u_ok
         if st.state == "safe_hold":
-            if js is not None:                        # fresh by the watchdog; else the last hold torque
+            if js is not None and js[1] is not None:  # fresh by the watchdog; else the last hold torque
                 self._tau_hold = (1.0 - st.hold) * np.asarray(tau_d, dtype=float) + st.hold * self.hold(js[1], js[2])
             elif self._tau_hold is None:
                 self._tau_hold = np.asarray(tau_d, dtype=float).copy()

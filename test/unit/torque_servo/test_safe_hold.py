@@ -253,3 +253,21 @@ def test_arm_gate_without_a_token_is_todays_arm():
     gate = ArmGate("", diag, lambda s: None, lambda: None)
     assert gate.armed and gate.set_bool(False) == "disarmed: 0 V" and gate.set_bool(True) == "armed"
     assert gate.with_token("anything")[0] and diag.counters["rejected_arm_token"] == 0
+
+
+def test_joint_states_input_positions_optional():
+    from force_graph.joints import JointOrder
+    from torque_servo.build import JointStates
+    diag = _Diag()
+    js_in = JointStates(JointOrder(["joint1", "joint2"], diag, "rejected_states"), np.array([10.0, 20.0]), True)
+    msg = SimpleNamespace(name=["joint2", "joint1"], position=[0.2, 0.1], velocity=[2.0, 1.0])
+    w, q, qd = js_in.take(msg)
+    np.testing.assert_array_equal(w, [10.0, 40.0])
+    np.testing.assert_array_equal(q, [0.1, 0.2])
+    np.testing.assert_array_equal(qd, [1.0, 2.0])
+    assert JointStates.for_hold((w, q, qd))
+    no_pos = js_in.take(SimpleNamespace(name=["joint1", "joint2"], position=[], velocity=[1.0, 2.0]))
+    assert no_pos[1] is None and not JointStates.for_hold(no_pos) and not JointStates.for_hold(None)
+    bad = js_in.take(SimpleNamespace(name=["joint1", "joint2"], position=[np.nan, 0.0], velocity=[1.0, 2.0]))
+    assert bad[1] is None and sum(diag.counters.values()) >= 1                    # counted, velocity kept
+    assert js_in.take(SimpleNamespace(name=["joint1"], position=[0.0], velocity=[1.0])) is None
