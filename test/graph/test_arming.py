@@ -78,3 +78,11 @@ def test_fgraph_up_arms_with_the_config_token(graph, domain_id):
             == "armed torque_servo with the arm_token of the configuration"
         r = _call(probe, "std_srvs/srv/SetBool", "/torque_servo/arm", data=False)
         assert r.success and r.message == "disarmed: 0 V"
+
+
+def test_config_token_reaches_the_servo_parameters(tmp_path):
+    cfg = tmp_path / "cell.yaml"
+    cfg.write_text('torque_servo:\n  ros__parameters:\n    arm_token: "cell7-7f3a"\n')
+    params = bringup.graph_parameters("paper", cfg, "lockstep")
+    assert params["torque_servo"]["arm_token"] == TOKEN
+    assert "arm_token" not in bringup.graph_parameters("paper", None, "lockstep")["torque_servo"]
