@@ -6,6 +6,8 @@ counted here under a short key; timers add their jitter/overrun statistics.
 
 from __future__ import annotations
 
+import ctypes
+import sys
 import threading
 import time
 from collections import Counter, deque
@@ -16,6 +18,36 @@ from . import msgs, qos
 from .clock import ns_to_stamp
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
+
+
+class _MallInfo2(ctypes.Structure):
+    _fields_ = [(k, ctypes.c_size_t) for k in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks",
+                                               "fsmblks", "uordblks", "fordblks", "keepcost")]
+
+
+def _mallinfo2():
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        f = ctypes.CDLL(None).mallinfo2
+    except (OSError, AttributeError):       # not glibc >= 2.33
+        return None
+    f.restype, f.argtypes = _MallInfo2, []
+    return f
+
+
+_MALLINFO2 = _mallinfo2()
+
+
+def heap_in_use_bytes() -> int | None:
+    """Bytes the C allocator has handed out and not freed, all threads' arenas (glibc ``mallinfo2``:
+    ``uordblks + hblkhd``) [B]; None without glibc >= 2.33.  Unlike RSS it does not hide a leak in
+    pages already resident nor show allocator pools: native code that keeps 80 B per call shows
+    exactly 80 B per call.  Python's small objects (pymalloc arenas) are not in it: use tracemalloc."""
+    if _MALLINFO2 is None:
+        return None
+    m = _MALLINFO2()
+    return int(m.uordblks + m.hblkhd)
 
 
 class Diagnostics:
