@@ -417,6 +417,8 @@ class OpspaceServo:
         if self.switch is not None:                         # Volpe & Khosla sec. 6.4 hysteresis
             was = self.switch.in_force
             now = self.switch.update(t, f_dir)
+            if was and not now and self.force_law.handles_impact:
+                self.switch.in_force = now = True           # impact control is unidirectional (sec. 6.5)
             if was and not now:                             # below switch_off: back to free motion
                 self.phase, self._impact_t0 = PHASE_FREE_MOTION, None
                 self.force_law.reset()

@@ -26,6 +26,12 @@ def domain_id(monkeypatch):
     return value
 
 
+@pytest.fixture(scope="module")
+def module_domain_id():
+    """A test-unique domain id for a module's shared graph runs (passed explicitly, no env change)."""
+    return 1 + next(_ids) % 200
+
+
 @pytest.fixture
 def graph(domain_id):
     from force_graph.launch import Graph

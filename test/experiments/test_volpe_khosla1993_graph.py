@@ -1,0 +1,62 @@
+"""Volpe & Khosla 1993 sec. 7 through the whole graph (every node a process, lockstep): the strategy is
+chosen by TaskSpec.strategy and runs inside opspace_controller; the qualitative ranking on short runs.
+
+Lockstep runs are deterministic (scheduled commands, seeded noise), so the thresholds below sit between
+measured values, not inside a noise band: experiments/volpe_khosla1993/graph_comparison.py --quick.
+"""
+import numpy as np
+import pytest
+
+from experiments.volpe_khosla1993 import graph_comparison as gc
+from experiments.volpe_khosla1993.comparison import impact_metrics, tracking_metrics
+
+pytestmark = pytest.mark.graph
+
+
+@pytest.fixture(scope="module")
+def runs(module_domain_id):
+    out = {}
+    for key, (name, scenario, dur) in {"P": ("P K_fp=0.5", "tracking", 2.2), "I": ("I K_fi=22.5", "tracking", 2.2),
+                                       "PD": ("PD filt K_fd=0.3", "tracking", 2.2),
+                                       "impact": ("impact -> I", "impact", 1.0)}.items():
+        out[key] = gc.run_case(name, scenario, dur, domain_id=module_domain_id)
+    return out
+
+
+def test_the_taskspec_strategy_runs_in_the_node(runs):
+    for key, sid in (("P", 1), ("I", 1), ("PD", 1), ("impact", 4)):
+        tr = runs[key]
+        after = tr["t"] > tr["first_contact_t"]
+        assert tr["first_contact_t"] is not None and np.all(tr["strategy"][after] == sid), key
+
+
+def test_integral_has_zero_steady_error_and_proportional_a_steady_shortfall(runs):
+    mp, mi = tracking_metrics(runs["P"]), tracking_metrics(runs["I"])
+    for m in (mp, mi):
+        assert m["contact_losses"] == 0 and not m["diverged"]
+    assert abs(mi["ss_error_10N"]) < 0.12 and abs(mi["ss_error_20N"]) < 0.12, mi
+    assert mp["ss_error_10N"] > 0.12 and mp["ss_error_20N"] > 0.12, mp           # f_c - f > 0: short of it
+    assert mp["ss_error_20N"] > 3 * abs(mi["ss_error_20N"]), (mp, mi)
+
+
+def test_pd_with_appreciable_derivative_gain_is_driven_unstable(runs):
+    """Sec. 6.3: noise through the a/(s+a) lag makes the derivative term destabilising."""
+    mpd, mi = tracking_metrics(runs["PD"]), tracking_metrics(runs["I"])
+    assert mpd["ripple_10N"] > 2 * mi["ripple_10N"], (mpd, mi)
+    assert mpd["contact_losses"] > 0 or abs(mpd["ss_error_10N"]) > 2.0, mpd
+
+
+def test_impact_control_runs_its_fig15_sequence_and_settles(runs):
+    tr = runs["impact"]
+    m = impact_metrics(tr)
+    assert m["stable"] and abs(m["final_error"]) < 0.5, m
+    tc = tr["t"] - tr["first_contact_t"]
+    ph = tr["phase"]
+    dt = 1.0 / gc.graph_rig.SERVO_HZ
+    first = {p: float(tc[ph == p].min()) for p in (1, 2, 3)}
+    # IMPACT once the measured force passes 2 N: the driver's latency (clumped transfers, 10 ms lockstep
+    # wrench delay) and the force's rise put it 10-30 ms after the true first contact ...
+    assert 0.0 < first[1] < 0.03, first
+    assert abs(first[2] - first[1] - 0.15) <= dt + 1e-9, first  # ... BLEND 0.15 s later ...
+    assert abs(first[3] - first[1] - 0.30) <= dt + 1e-9, first  # ... integral force control after 0.30 s
+    assert np.all(ph[tc > first[3]] == 3)                        # unidirectional: never back to free motion
