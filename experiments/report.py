@@ -247,6 +247,10 @@ PRODUCERS = {p.folder: p for p in (
              copied_from="out/volpe_khosla1993/comparison/results.json",
              note="seed 0, all strategies; 10 min at load 7; its results.md equals "
                   "docs/experiments/volpe_khosla1993/results.md"),
+    Producer("volpe_khosla1993/graph_comparison", _py("experiments.volpe_khosla1993.graph_comparison",
+                                                      "volpe_khosla1993/graph_comparison"),
+             copied_from="out/volpe_khosla1993/graph_comparison/results.json",
+             note="node processes over DDS, lockstep; about 3 min"),
     Producer("volpe_khosla1993/velocity_study", _py("experiments.volpe_khosla1993.velocity_study",
                                                     "volpe_khosla1993/velocity_study")),
     Producer("volpe_khosla1993/routine_timing",
@@ -283,6 +287,7 @@ TS = "docs/experiments/torque_servo/"
 KH = "khatib1987/{0}/{0}.json"
 VK = "volpe_khosla1993/comparison/results.json"
 VKP = "docs/experiments/volpe_khosla1993/"
+VKG = "volpe_khosla1993/graph_comparison/results.json"
 LW = "lawrence1988/{0}/{0}.json"
 LWP = "docs/experiments/lawrence1988/"
 TIMING = "volpe_khosla1993/routine_timing/routine_timing.json"
@@ -495,6 +500,28 @@ CLAIMS: tuple[Claim, ...] = (
           (Ours(VK, 'impact["impact -> I"].bounces'), Ours(VK, 'impact["I K_fi=22.5"].bounces'),
            Ours(VK, 'impact["P K_fp=0.5"].bounces')),
           plot=VKP + "fig15_impact.png"),
+    Claim("volpe_khosla1993", "through the graph: integral the best tracker, P a steady error (Figs 13, 14)",
+          "zero steady error",
+          "strategy chosen by TaskSpec in opspace_controller: I {0:+.2f} / {1:+.2f} N at 10 / 20 N; P (K_fp 0.5) "
+          "{2:+.2f} / {3:+.2f} N; impedance (eq 22) {4:+.2f} / {5:+.2f} N",
+          (Ours(VKG, 'tracking["I K_fi=22.5"].ss_error_10N'), Ours(VKG, 'tracking["I K_fi=22.5"].ss_error_20N'),
+           Ours(VKG, 'tracking["P K_fp=0.5"].ss_error_10N'), Ours(VKG, 'tracking["P K_fp=0.5"].ss_error_20N'),
+           Ours(VKG, 'tracking["impedance s.s."].ss_error_10N'),
+           Ours(VKG, 'tracking["impedance s.s."].ss_error_20N')),
+          plot=VKP + "graph_tracking.png",
+          differs="Smaller P error than in-process: the servo decouples with Λ and compensates b~ and g from "
+                  "the coefficients node, leaving less disturbance for d/(1 + K_fp)."),
+    Claim("volpe_khosla1993", "through the graph: PD with appreciable K_fd unstable; impact control bounceless",
+          "unstable / no bounce",
+          "PD K_fd = 0.3: {0} contact losses, stable: {1}; impact at 0.5 m/s, bounces: impact control {2}, "
+          "I {3}, P {4}, Khatib PI + eq (48) {5}",
+          (Ours(VKG, 'tracking["PD filt K_fd=0.3"].contact_losses'), Ours(VKG, 'tracking["PD filt K_fd=0.3"].stable'),
+           Ours(VKG, 'impact["impact -> I"].bounces'), Ours(VKG, 'impact["I K_fi=22.5"].bounces'),
+           Ours(VKG, 'impact["P K_fp=0.5"].bounces'), Ours(VKG, 'impact["hybrid PI (Khatib)"].bounces')),
+          plot=VKP + "graph_impact.png",
+          differs="In the graph P does not bounce (the servo's Λ-decoupled damping k_v,f = 80 1/s is about "
+                  "1100 N s/m), and impact control loses contact once, at the end of its blend, when the "
+                  "integral law pulls the ~30 N left of the 109 N impact peak down to 10 N (graph_impact.png)."),
     Claim("volpe_khosla1993", "hybrid switching: 2 N on / 1 N off at 150 Hz, bidirectional", "2 N / 1 N",
           "thresholds as the paper's (comparison.py); contact losses (force to 0, below the 1 N "
           "switch-off) in the tracking run: impact control {0}, I {1}, PD K_fd = 1 {2}",
