@@ -23,7 +23,7 @@ import time
 
 import yaml
 
-from . import dds_config, msgs, names, qos as qos_mod, ros_args
+from . import dds_config, msgs, names, parent, qos as qos_mod, ros_args
 from . import cli_services, registry
 
 EXIT_USAGE = 2
@@ -511,6 +511,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    parent.die_with_parent()
     dds_config.ensure_config()
     parser = build_parser()
     if argv[:1] == ["impedance-limits"]:

@@ -15,6 +15,7 @@ kept in memory for inspection.
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -25,7 +26,7 @@ from typing import Callable
 
 import yaml
 
-from . import dds_config, registry
+from . import dds_config, parent, registry
 
 
 class LaunchError(RuntimeError):
@@ -89,6 +90,7 @@ class Graph:
         self.domain_id = dds_config.check_domain_id(domain_id)
         self.env = dds_config.child_env(domain_id, env)
         self.env.setdefault("PYTHONUNBUFFERED", "1")
+        self.env[parent.ENV] = str(os.getpid())          # children end with this process (force_graph.parent)
         self.cwd = cwd
         self.log = log if log is not None else (lambda name, line: print(f"[{name}] {line}", file=sys.stderr))
         self.procs: list[NodeProcess] = []

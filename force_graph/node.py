@@ -38,7 +38,7 @@ import time
 import traceback
 from typing import Any, Callable
 
-from . import cdr, dds_config, msgs, names, param_services, qos as qos_mod, ros_args, services as services_mod
+from . import cdr, dds_config, msgs, names, param_services, parent, qos as qos_mod, ros_args, services as services_mod
 from .clock import Clock, SimClock, Timer, stamp_to_ns
 from .diagnostics import Diagnostics
 from .logging import Logger
@@ -675,6 +675,7 @@ def main_wrapper(build: Callable[[list[str]], Node], argv: list[str] | None = No
     # wait-set, all 1000 in 0.9 s with the listener; the bag replay test depends on it).  The
     # wait-set wins on latency (bench/dds_latency.py): opt in with executor= or FG_EXECUTOR=waitset.
     argv = list(sys.argv[1:] if argv is None else argv)
+    parent.die_with_parent()
     want_help = False
     try:
         want_help = any(a in ("-h", "--help") for a in ros_args.parse(argv).user_args)
