@@ -13,6 +13,10 @@ from opspace_controller.schema import strategy_options
 from opspace_controller.task import TaskGains, TaskSelection, gains_from_msg
 
 GAIN_KEYS = ("kp", "kv", "kf_p", "kf_i", "kv_f")
+MAX_SCHEDULED = 10_000
+"""Pending stamped commands kept at most (scheduled_commands)."""
+SCHEDULE_HORIZON_S = 600.0
+"""A stamped command further ahead of the latest joint state than this [s] is refused."""
 LAW_KEYS = ("strategy", "explicit_force_law", "kf_d", "force_filter", "impact_kf_p", "impact_control_time",
             "impact_blend_time")
 """Parameters that rebuild the force law (bumpless, servo.set_force_law)."""
@@ -32,21 +36,40 @@ class CommandInputs:
             elif x.name in GAIN_KEYS:
                 g[x.name] = np.asarray(x.value, dtype=float)
             setattr(self.p, x.name, x.value)
+        self._task_key = None                        # a TaskSpec sent again after this applies again
         if any(x.name in GAIN_KEYS for x in params):
             self.servo.set_task(self._now(), self.servo.selection, TaskGains(**g), *self._switch)
         if any(x.name in LAW_KEYS for x in params):
-            self._use_strategy(int(self.p.strategy), self.servo.selection, self.servo.gains, *self._switch)
+            self._use_strategy(self._now(), int(self.p.strategy), self.servo.selection, self.servo.gains,
+                               *self._switch, rebuild=True)
 
-    def _use_strategy(self, strategy: int, sel: TaskSelection, g: TaskGains, on: float, off: float) -> None:
-        """Switch to TaskSpec ``strategy`` with selection ``sel``, gains ``g`` and switching thresholds
-        [N] (position strategy: every axis motion-controlled).  Bumpless (servo.set_force_law)."""
+    def _use_strategy(self, t: float, strategy: int, sel: TaskSelection, g: TaskGains, on: float,
+                      off: float, rebuild: bool = False) -> None:
+        """From time t [s]: TaskSpec ``strategy`` with selection ``sel``, gains ``g`` and switching
+        thresholds [N] (position strategy: every axis motion-controlled).  Bumpless (servo.set_force_law)."""
         if strategy == STRATEGY_POSITION:
             sel = TaskSelection(sel.S_f, np.ones(3, dtype=bool), sel.S_tau, np.ones(3, dtype=bool))
-        self.servo.set_task(self._now(), sel, g, on, off)
-        self.servo.set_force_law(self._now(), make_force_law(strategy, g.kf_p, g.kf_i, self.p.i_limit,
-                                                             strategy_options(self.p)))
+        self.servo.set_task(t, sel, g, on, off)
+        if rebuild or strategy != self._strategy:
+            self.servo.set_force_law(t, make_force_law(strategy, g.kf_p, g.kf_i, self.p.i_limit,
+                                                       strategy_options(self.p)))
         self._strategy, self._switch = strategy, (on, off)
-        self._force_task = not (all(sel.sigma_f) and all(sel.sigma_tau))
+        force_task = not (all(sel.sigma_f) and all(sel.sigma_tau))
+        if self._force_task and not force_task:       # Omega~ blends out: the wrench is used until then
+            self._force_until = int(round((t + self.servo.cfg.blend_time) * 1e9))
+        self._force_task = force_task
+
+    def _apply_at(self, stamp: int, apply) -> None:
+        """``apply(t)`` now, or -- with ``scheduled_commands`` and a stamp [ns] later than the latest joint
+        state -- at that stamp (deterministic runs and replays; at most MAX_SCHEDULED pending, at most
+        SCHEDULE_HORIZON_S ahead, else refused and counted)."""
+        if not (self.p.scheduled_commands and self._latest and stamp > self._latest[0]):
+            return apply(self._now())
+        if len(self._schedule) >= MAX_SCHEDULED or stamp - self._latest[0] > SCHEDULE_HORIZON_S * 1e9:
+            return self._refuse("schedule", f"command stamped {stamp * 1e-9:.3f} s (queue {len(self._schedule)})")
+        self._seq = getattr(self, "_seq", 0) + 1
+        self._schedule.append((stamp, self._seq, apply))
+        self._schedule.sort(key=lambda x: (x[0], x[1]))
 
     # ------------------------------------------------------------------ inputs
 
@@ -90,18 +113,13 @@ class CommandInputs:
             wrench_to_base(frame, wrench_vector(msg.wrench), np.eye(3), np.zeros(3), np.zeros(3), np.eye(3))
         if bad:
             return self._refuse(bad, f"force command in frame {frame!r}")
-        stamp = stamp_to_ns(msg.header.stamp)
-        if self.p.scheduled_commands and self._latest and stamp > self._latest[0]:
-            self._schedule.append((stamp, f))                       # applied at its stamp (experiments)
-            self._schedule.sort(key=lambda x: x[0])
-        else:
-            self.servo.set_force(self._now(), f)
+        self._apply_at(stamp_to_ns(msg.header.stamp), lambda t: self.servo.set_force(t, f))
 
     def _on_pose(self, msg) -> None:
         bad, pose = pose_from_msg(msg.pose, msg.header.frame_id)
         if bad:
             return self._refuse(bad, "pose command")
-        self.servo.set_goal(self._now(), *pose)
+        self._apply_at(stamp_to_ns(msg.header.stamp), lambda t: self.servo.set_goal(t, *pose))
 
     def _on_task(self, msg) -> None:
         if msg.strategy not in STRATEGIES:
@@ -116,14 +134,16 @@ class CommandInputs:
                                  f"got {on}, {off}")
         except ValueError as exc:
             return self._refuse("task_spec", f"task spec: {exc}")
-        if msg.strategy != self._strategy:
-            self._use_strategy(int(msg.strategy), sel, g, on, off)
-            self.p.strategy = int(msg.strategy)
-        else:
-            if msg.strategy == STRATEGY_POSITION:
-                sel = TaskSelection(sel.S_f, np.ones(3, dtype=bool), sel.S_tau, np.ones(3, dtype=bool))
-            self.servo.set_task(self._now(), sel, g, on, off)
-            self._switch = (on, off)
-            self._force_task = not (all(sel.sigma_f) and all(sel.sigma_tau))
+        strategy = int(msg.strategy)
+        key = (strategy, on, off, *(np.asarray(x, dtype=float).tobytes() for x in (
+            sel.S_f, sel.sigma_f, sel.S_tau, sel.sigma_tau, g.kp, g.kv, g.kf_p, g.kf_i, g.kv_f)))
+        if key == getattr(self, "_task_key", None):
+            return                                   # the same spec again (a latched re-delivery): no new blend
+        self._task_key = key
+
+        def apply(t: float) -> None:
+            self._use_strategy(t, strategy, sel, g, on, off)
+            self.p.strategy = strategy
+        self._apply_at(stamp_to_ns(msg.header.stamp), apply)
 
     # ------------------------------------------------------------------ loop

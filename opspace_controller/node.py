@@ -58,8 +58,9 @@ class OpspaceControllerNode(CommandInputs, Node):
         self.wrenches, self.coeffs = WrenchBuffer(), {}
         self._pending, self._latest, self._tau, self._schedule = deque(), None, None, []
         self._force_task, self._strategy, self._switch = bool(p.force_axes), 0, (0.0, 0.0)
+        self._force_until = -1                       # [ns] a force task blending out still uses the wrench
         if p.strategy:
-            self._use_strategy(p.strategy, self.servo.selection, self.servo.gains, 0.0, 0.0)
+            self._use_strategy(0.0, p.strategy, self.servo.selection, self.servo.gains, 0.0, 0.0, rebuild=True)
         self._wrench_from = int(round(p.lockstep_wrench_from * 1e9))
         self.pub = self.create_publisher("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
                                          qos.COMMANDS)
@@ -73,7 +74,8 @@ class OpspaceControllerNode(CommandInputs, Node):
                                  qos.DEFAULT)
         self.create_subscription("geometry_msgs/msg/PoseStamped", "opspace/pose_command", self._on_pose, qos.DEFAULT)
         self.create_subscription("sensor_msgs/msg/JointState", "joint_states", self._on_states, qos.DEFAULT)
-        for k in ("nonfinite", "length", "names", "frame", "quaternion", "task_spec", "strategy", "coefficients"):
+        for k in ("nonfinite", "length", "names", "frame", "quaternion", "task_spec", "strategy", "coefficients",
+                  "schedule"):
             self.diagnostics.count(f"rejected_{k}", 0)
         for k in ("lockstep_wait_timeouts", "holds", "servo_steps"):
             self.diagnostics.count(k, 0)
@@ -111,9 +113,10 @@ class OpspaceControllerNode(CommandInputs, Node):
         while self._pending:
             s, q, qd, due, cstamp, arrived = self._pending[0]
             if due:
+                self._run_schedule(s)                                   # a task spec due at s decides need_w
                 need_c = self.sub_c.publisher_count > 0 and cstamp not in self.coeffs
                 w_on = s >= self._wrench_from                           # before: no wrench used (tare)
-                need_w = (self._force_task and w_on and self.sub_w.publisher_count > 0
+                need_w = ((self._force_task or s <= self._force_until) and w_on and self.sub_w.publisher_count > 0
                           and not self.wrenches.ready(s, D))
                 if need_c or need_w:
                     if not (poll and time.monotonic() - arrived > self.p.lockstep_wait):
@@ -126,9 +129,14 @@ class OpspaceControllerNode(CommandInputs, Node):
                 self._publish_cmd(s, self._tau[1], self._tau[2])
             self._pending.popleft()
 
-    def _step(self, s: int, q, qd, c, w) -> None:
+    def _run_schedule(self, s: int) -> None:
+        """Apply the scheduled commands stamped <= s [ns], each at its stamp."""
         while self._schedule and self._schedule[0][0] <= s:
-            self.servo.set_force(self._schedule[0][0] * 1e-9, self._schedule.pop(0)[1])
+            stamp, _, apply = self._schedule.pop(0)
+            apply(stamp * 1e-9)
+
+    def _step(self, s: int, q, qd, c, w) -> None:
+        self._run_schedule(s)
         self.servo.fault = "control:=hold" if self.p.control == "hold" else ""
         f, w_age = None, 0.0
         if w is not None:

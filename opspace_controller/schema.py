@@ -82,8 +82,8 @@ SCHEMA = ParameterSchema(
       "singularity with"),
     P("singularity_threshold", 0.02, unit="m/rad", range=(0.0, 10.0), description="s0 (as dynamics_coefficients)"),
     P("tool_tip_offset", 0.10, unit="m", range=(0.0, 1.0), description="ft_sensor origin -> tool0 along z"),
-    P("scheduled_commands", False, description="force commands stamped later than the latest joint state are "
-      "applied at their stamp (deterministic experiments); else at once"),
+    P("scheduled_commands", False, description="force, pose and task-spec commands stamped later than the latest "
+      "joint state are applied at their stamp (deterministic experiments and replays); else at once"),
     P("constrained_in_contact", False, description="set JointTorqueCommand.constrained during contact"),
     _six("kp", _G.kp, "1/s^2", "motion stiffness"), _six("kv", _G.kv, "1/s", "motion damping"),
     _six("kf_p", _G.kf_p, "-", "force P gain"), _six("kf_i", _G.kf_i, "1/s", "force I gain"),

@@ -37,6 +37,9 @@ PERIOD = 0.002
 """Plant control period [s] (the torque servo's 500 Hz)."""
 GAP = 0.005
 """The surface lies this far below the tool tip at the start posture [m]."""
+CONTROLLER_PARAMS = {"use_sim_time": True, "mode": "lockstep", "rate": 200.0, "coefficients_rate": 100.0,
+                     "lockstep_wait": 10.0, "scheduled_commands": True}
+"""opspace_controller's parameters in the demo (a replay of its bag into a fresh controller uses the same)."""
 PAPER = {"force_rise_s": 0.02, "steady_error": 0.12}
 """Khatib 1987 sec. IX: force rise < 0.02 s, steady error < 12 % (COSMOS on the PUMA 560)."""
 
@@ -96,8 +99,7 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
                                         "rate": 1.0 / PERIOD, "lockstep_command_wait": 10.0})
         g.start("force_sensor_driver", params=sim)
         g.start("dynamics_coefficients", params={**sim, "mode": "lockstep", "rate": 100.0})
-        g.start("opspace_controller", params={**sim, "mode": "lockstep", "rate": 200.0, "coefficients_rate": 100.0,
-                                              "lockstep_wait": 10.0, "scheduled_commands": True})
+        g.start("opspace_controller", params=CONTROLLER_PARAMS)
         rec = g.start_command(fgraph_argv("bag", "record", "-a", "-o", str(out / "bag")), "recorder")
         for topic in ("/joint_torque_command", "/dynamics/coefficients", "/ft_sensor/wrench", "/opspace/task_spec"):
             g.wait_for_topic(topic, publishers=1, subscribers=2, timeout=60)
@@ -123,16 +125,18 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
                                   (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w))
                 while sent < len(steps) and steps[sent].t <= t_now + 0.02:
                     s = steps[sent]
+                    # every command is stamped with the plant time it takes effect at (scheduled_commands):
+                    # the run is deterministic and its bag replays into a fresh controller identically
                     if s.what.startswith("task"):
-                        pubs["task"].publish(task_spec_msg(user, z_force=(s.what == "task_force")))
+                        m = task_spec_msg(user, z_force=(s.what == "task_force"))
                     elif s.what == "pose":
-                        pubs["pose"].publish(_pose_msg(pubs["pose"], start_pose[0] + np.array(s.dx), start_pose[1]))
+                        m = _pose_msg(pubs["pose"], start_pose[0] + np.array(s.dx), start_pose[1])
                     else:
-                        w = pubs["force"].msg_type()
-                        w.header.frame_id = "base_link"
-                        ns_to_stamp(int(round(s.t * 1e9)), w.header.stamp)
-                        w.wrench.force.z = s.fz
-                        pubs["force"].publish(w)
+                        m = pubs["force"].msg_type()
+                        m.header.frame_id = "base_link"
+                        m.wrench.force.z = s.fz
+                    ns_to_stamp(int(round(s.t * 1e9)), m.header.stamp)
+                    pubs["task" if s.what.startswith("task") else s.what].publish(m)
                     sent += 1
                 last = st[max(st)]
                 bar.set(t_now, note=lambda: f"phase {last.phase}, F_z {last.wrench_measured.force.z:6.2f} N")
