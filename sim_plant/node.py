@@ -42,13 +42,14 @@ class SimPlantNode(Node):
         if self.clock.sim:
             raise ValueError("sim_plant is the clock master: use_sim_time must be false")
         self.mode, self.period, self.lockstep_timeout = p.mode, p.control_period, p.lockstep_timeout
+        self.start_readers = p.lockstep_start_readers
         self.plant, names, q0, self.u_max = build_plant(p)
         self.joints, self._zero = JointOrder(names, self.diagnostics), np.zeros(len(names))
         self.period_ns = int(round(self.period * 1e9))
         self.cmd_timeout_ns = int(round((p.command_timeout or 3 * self.period) * 1e9))
         # k: periods stepped; epoch_ns: realtime t_0 on the system clock (0 in lockstep)
         self.k, self.epoch_ns, self._latest, self._since, self._t_wall0, self._busy = 0, 0, None, None, None, 0.0
-        self.pubs = state_publishers(self, arm=p.robot == "puma560")
+        self.pubs = state_publishers(self, arm=p.robot == "puma560", lockstep=p.mode == "lockstep")
         clock = p.publish_clock == "always" or (p.publish_clock == "auto" and self.mode == "lockstep")
         self.pub_clock = self.create_publisher("rosgraph_msgs/msg/Clock", "/clock", qos.CLOCK) if clock else None
         self.sub = self.create_subscription("force_graph_msgs/msg/ActuatorCommand", "actuator_command",
@@ -90,7 +91,7 @@ class SimPlantNode(Node):
     def _poll(self) -> None:
         """Lockstep: start once a controller is matched; apply zero volts after a timeout."""
         if self._since is None:
-            if self.pubs.js.matched_count and self.sub.publisher_count:
+            if self.pubs.js.matched_count >= self.start_readers and self.sub.publisher_count:
                 self._start()
         elif time.monotonic() - self._since > self.lockstep_timeout:
             self.diagnostics.count("lockstep_timeouts")

@@ -18,13 +18,19 @@ def clock_msg(msg, t_ns: int):
     return msg
 
 
-def state_publishers(node, arm: bool) -> SimpleNamespace:
-    """The plant's state writers (sim/wrench and sim/contact for the arm only)."""
+def state_publishers(node, arm: bool, lockstep: bool = False) -> SimpleNamespace:
+    """The plant's state writers (sim/wrench and sim/contact for the arm only).
+
+    In lockstep they are transient local (the last 10 samples kept): the plant starts the moment its
+    readers are matched on *its* side, and a reader that has not yet matched the writer on its own side
+    would drop sample 0 -- a recorder (rosbag2's adaptive QoS asks for transient local when every
+    publisher offers it) then still gets it.  Volatile readers (the controllers) see no difference."""
+    q = qos.DEFAULT.replace(durability=qos.TRANSIENT_LOCAL) if lockstep else qos.DEFAULT
     return SimpleNamespace(
-        js=node.create_publisher("sensor_msgs/msg/JointState", "joint_states", qos.DEFAULT),
-        raw=node.create_publisher("force_graph_msgs/msg/TorqueSensorVoltages", "joint_torque_sensors/raw"),
-        wrench=node.create_publisher("geometry_msgs/msg/WrenchStamped", "sim/wrench") if arm else None,
-        contact=node.create_publisher("force_graph_msgs/msg/ContactState", "sim/contact") if arm else None)
+        js=node.create_publisher("sensor_msgs/msg/JointState", "joint_states", q),
+        raw=node.create_publisher("force_graph_msgs/msg/TorqueSensorVoltages", "joint_torque_sensors/raw", q),
+        wrench=node.create_publisher("geometry_msgs/msg/WrenchStamped", "sim/wrench", q) if arm else None,
+        contact=node.create_publisher("force_graph_msgs/msg/ContactState", "sim/contact", q) if arm else None)
 
 
 def report(d, mode: str, sim_s: float, wall_s: float, busy_s: float, joints, limit_hits) -> None:

@@ -9,6 +9,8 @@ rigid: {type: bool, default: false, description: "infinitely stiff shafts (PUMA 
 seed: {type: int, default: 0, range: [0, 2147483647], description: "sensor-noise seed (repeatable runs)"}
 lockstep_timeout: {type: float, default: 2.0, unit: s, range: [0.001, 3600.0],
                    description: "lockstep: wall time to wait for a command, then zero volts"}
+lockstep_start_readers: {type: int, default: 1, range: [1, 1000],
+                         description: "lockstep: start once joint_states has this many matched readers (count a recorder in, so the bag holds sample 0)"}
 command_timeout: {type: float, default: 0.0, unit: s, range: [0.0, 10.0],
                   description: "realtime: age of a stale command on the shared system clock (0: 3 control periods); then zero volts (the amplifier watchdog)"}
 command_source: {type: str, default: "",

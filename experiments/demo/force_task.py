@@ -104,8 +104,11 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
         for topic in ("/joint_torque_command", "/dynamics/coefficients", "/ft_sensor/wrench", "/opspace/task_spec"):
             g.wait_for_topic(topic, publishers=1, subscribers=2, timeout=60)
         pubs["task"].publish(task_spec_msg(user, z_force=False))
+        # the plant starts once its joint_states has all five readers (torque_servo, force_sensor_driver,
+        # dynamics_coefficients, opspace_controller, the recorder): the bag holds sample 0 onwards
         plant = g.start("sim_plant", params={"mode": "lockstep", "q0": Q_PRESS.tolist(), "contact.enabled": True,
-                                             "contact.height": tip_height(Q_PRESS) - GAP, "lockstep_timeout": 20.0})
+                                             "contact.height": tip_height(Q_PRESS) - GAP, "lockstep_timeout": 20.0,
+                                             "lockstep_start_readers": 5})
         print(f"graph up on domain {domain}: sim_plant, force_sensor_driver, torque_servo, dynamics_coefficients, "
               f"opspace_controller, recorder ({time.monotonic() - t0:.1f} s)", flush=True)
         sent, start_pose, deadline = 0, None, time.monotonic() + timeout

@@ -83,7 +83,7 @@ def _cmd_play(args: argparse.Namespace) -> int:
     )
     if args.realtime:
         print(enable_realtime(), flush=True)
-    stats = play(args.bag, options, wait_for_subscribers_s=args.wait_for_subscribers)
+    stats = play(args.bag, options, wait_for_subscribers_s=args.wait_for_subscribers, delay_s=args.delay)
     done(None, note=f"{stats.published} messages published on DDS domain {default_domain_id()}, no files written")
     return 0
 
@@ -152,6 +152,9 @@ def add_parsers(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]
                    help="load the bag into memory before playing (default: stream from disk)")
     p.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds until every topic has a subscriber before playing")
+    p.add_argument("--delay", type=float, default=0.0, metavar="S",
+                   help="wait S seconds more before the first message (as rosbag2's --delay: lets new "
+                        "readers finish matching the player's writers)")
     p.add_argument("--realtime", action="store_true",
                    help="run on SCHED_RR (root/CAP_SYS_NICE) for sub-ms timing on a loaded machine")
     p.set_defaults(func=guarded(_cmd_play))

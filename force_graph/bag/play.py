@@ -98,7 +98,7 @@ def _progress_line(player: Player, path: str | Path, loop: bool) -> tuple[progre
 
 
 def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None,
-         wait_for_subscribers_s: float = 0.0, log: Callable[[str], None] | None = None,
+         wait_for_subscribers_s: float = 0.0, delay_s: float = 0.0, log: Callable[[str], None] | None = None,
          show_progress: bool = True) -> PlayStats:
     """Publish the bag at ``path`` on the DDS domain; returns what was played.
 
@@ -108,6 +108,9 @@ def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None
         domain_id: DDS domain (default ``ROS_DOMAIN_ID``).
         wait_for_subscribers_s: Before playing, wait up to this long [s] until every
             publisher has a matched subscriber (volatile topics lose what is sent earlier).
+        delay_s: Then wait this long [s] before the first message (rosbag2's ``--delay``): our writer
+            sees a new reader before that reader has matched our writer, and a volatile reader drops
+            what arrives from a writer it has not matched yet.
         log: Line sink for start and end lines (default: stdout).
         show_progress: A bar on stderr over the bag time played (:mod:`force_graph.progress`;
             a status line with ``loop``); ``FG_PROGRESS=0`` turns it off too.
@@ -147,6 +150,8 @@ def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None
                 if all(p.matched_count > 0 for p in data_pubs):
                     break
                 stop.wait(0.01)
+        if delay_s > 0:
+            stop.wait(delay_s)
         if player.options.read_ahead:
             player.messages()
         out(f"playing {path} ({len(wanted)} topics, rate {options.rate or 'max'})")

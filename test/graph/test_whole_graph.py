@@ -5,26 +5,24 @@ import json
 import signal
 import subprocess
 
-import numpy as np
 import pytest
 
 from experiments.demo import force_task
-from experiments.khatib1987 import graph_run
-from force_graph import dds_config
+from force_graph import bag, dds_config, qos
+from force_graph.clock import stamp_to_ns
 from force_graph.launch import fgraph_argv
+from force_graph.node import Node
 
 
-def test_lockstep_whole_graph_runs_are_bit_identical(domain_id):
-    runs = [graph_run.run([(0.1, -10.0)], 0.5, domain_id=domain_id, timeout=200) for _ in range(2)]
-    a, b = runs
-    assert a.t.size == b.t.size > 80
-    for field in ("f_meas", "f_cmd", "x", "phase"):
-        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
-    assert a.in_contact.any()                        # the tool did touch: the run is not trivial
+@pytest.fixture(scope="module")
+def demo(module_domain_id, tmp_path_factory):
+    """The short demo task, run once for the tests of this module: (records, bag folder)."""
+    out = tmp_path_factory.mktemp("demo")
+    return force_task.run(out, short=True, domain_id=module_domain_id), out / "bag"
 
 
-def test_demo_task_short_meets_its_thresholds(domain_id, tmp_path):
-    r = force_task.run(tmp_path, short=True, domain_id=domain_id)
+def test_demo_task_short_meets_its_thresholds(demo):
+    r, _ = demo
     s = force_task.summarize(r)
     for name in ("regulate -10 N", "step to -20 N"):
         assert s["phases"][name]["steady_error"] < force_task.PAPER["steady_error"], (name, s["phases"][name])
@@ -33,6 +31,73 @@ def test_demo_task_short_meets_its_thresholds(domain_id, tmp_path):
     assert s["slide_x_error_m"] < 0.015, s            # the short slide (0.7 s for 4 cm) ends still settling
     assert s["recorder"]["lost"] == 0 and s["recorder"]["messages"] > 1000, s["recorder"]
     json.dumps(s, default=float)                     # the summary is serialisable as the demo writes it
+
+
+def test_two_demo_runs_are_bit_identical(demo, domain_id, tmp_path):
+    """Lockstep and every command (task spec, pose, force) applied at its stamp: a second run of the demo
+    task -- five processes, the user's publishes at wall times of their own -- repeats the first exactly."""
+    a = demo[0]["st"]
+    b = force_task.run(tmp_path, short=True, domain_id=domain_id)["st"]
+    assert sorted(a) == sorted(b) and len(a) > 500
+    steps = force_task.script(True)[0]
+    t_force = min(x.t for x in steps if x.what == "task_force")
+    t_motion = min(x.t for x in steps if x.what == "task_motion" and x.t > t_force)
+    window = (int(t_force * 1e9), int(t_motion * 1e9))         # the force task: the wrench is waited for
+    for name, get in (("joint_torque", lambda m: list(m.joint_torque)), ("phase", lambda m: m.phase),
+                      ("pose", lambda m: (m.pose.position.x, m.pose.position.y, m.pose.position.z)),
+                      ("wrench", lambda m: m.wrench_measured.force.z), ("command", lambda m: m.force_command.force.z)):
+        # in pure motion the controller does not wait for the wrench (it only reports the latest one)
+        keys = [k for k in a if name != "wrench" or window[0] <= k <= window[1]]
+        differ = [k for k in keys if get(a[k]) != get(b[k])]
+        assert not differ, f"{name} differs in {len(differ)} states, first at t = {min(differ) * 1e-9:.4f} s"
+    assert any(m.phase == 3 for m in a.values())      # it did reach force control: the run is not trivial
+
+
+REPLAYED = ["/joint_states", "/dynamics/coefficients", "/ft_sensor/wrench", "/opspace/task_spec",
+            "/opspace/pose_command", "/opspace/force_command"]
+"""What opspace_controller consumes: replayed from the demo bag into a fresh controller."""
+
+
+def test_demo_bag_replayed_into_a_fresh_controller_reproduces_its_commands(demo, graph, domain_id):
+    """Every input opspace_controller had in the demo, played from the bag by `fgraph bag play`, makes a
+    fresh controller (same parameters) answer with the very joint torques recorded: commands are applied
+    at their stamps and lockstep answers depend on the inputs only, not on their arrival times."""
+    _, bag_dir = demo
+    recorded = {stamp_to_ns(m.header.stamp): list(m.torque)
+                for _t, _r, m in bag.read(bag_dir, ["/joint_torque_command"])}
+    assert len(recorded) > 500 and min(recorded) == 0              # the bag holds the run from sample 0
+    with Node("replay_probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        answers, dup = {}, []
+
+        def on_cmd(m):
+            k = stamp_to_ns(m.header.stamp)
+            (dup.append(k) if k in answers else None)
+            answers[k] = list(m.torque)
+        probe.create_subscription("force_graph_msgs/msg/JointTorqueCommand", "/joint_torque_command", on_cmd,
+                                  qos.COMMANDS)
+        diag = []
+        probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: diag.append(
+            {kv.key: kv.value for st in m.status for kv in st.values}))
+        graph.start("opspace_controller", params=force_task.CONTROLLER_PARAMS)
+        graph.wait_for_topic("/joint_states", publishers=0, subscribers=1, timeout=60)
+        probe.spin(until=lambda: probe.subscriptions[0].publisher_count > 0, timeout=30)
+        player = graph.start_command(fgraph_argv("bag", "play", str(bag_dir), "--rate", "2", "--topics", *REPLAYED,
+                                                 "--wait-for-subscribers", "20", "--delay", "1", "--clock", "100"),
+                                     "player")
+        n = len(recorded)
+        probe.spin(until=lambda: len(answers) >= n or not player.alive, timeout=240)
+        assert graph.wait_for_exit(player, 60) == 0, player.output()
+        while len(answers) < n:                      # the controller may still work through its backlog
+            seen = len(answers)
+            probe.spin(until=lambda: len(answers) > seen, timeout=30)
+            if len(answers) == seen:
+                break                                # no progress for 30 s: what is missing stays missing
+    assert not dup, f"{len(dup)} samples answered twice"
+    missing = sorted(set(recorded) - set(answers))
+    assert not missing and set(answers) <= set(recorded), (len(answers), len(recorded), missing[:3], missing[-3:],
+                                                           diag[-1:])
+    differ = sorted(t for t in recorded if answers[t] != recorded[t])
+    assert not differ, f"{len(differ)} of {n} commands differ, first at t = {differ[0] * 1e-9:.4f} s"
 
 
 def test_fgraph_up_brings_the_graph_up_and_stops_only_its_own(domain_id, tmp_path):
