@@ -168,6 +168,7 @@ class OpspaceControllerNode(CommandInputs, Node):
         d = self.diagnostics
         d.set("mode", self.p.mode)
         d.set("phase", self.servo.phase)
+        d.set("contact_ceiling_trips", self.servo.ceiling_trips)
         bad = sum(v for k, v in d.counters.items() if k.startswith("rejected_"))
         hold = self.servo.phase == PHASE_FAULT
         d.status(1 if hold or bad else 0, ("holding" if hold else "ok") + f", {bad} refused inputs")

@@ -51,6 +51,10 @@ SCHEMA = ParameterSchema(
     P("tau_rate_max", [], unit="N.m/s", range=(0.0, 1e7), description="joint torque rate limits ([]: none)"),
     P("f_max", 100.0, unit="N", range=(0.0, 1e4), description="limit on |commanded force| (0: none)"),
     P("m_max", 10.0, unit="N.m", range=(0.0, 1e4), description="limit on |commanded moment| (0: none)"),
+    P("contact_force_max", 150.0, unit="N", range=(0.0, 1e4), description="contact-force ceiling: above it a "
+      "controlled retreat (every axis motion-controlled, retreat_distance off the surface) until a new TaskSpec "
+      "(0: none)"),
+    P("retreat_distance", 0.02, unit="m", range=(0.0, 0.5), description="how far the ceiling retreat backs off"),
     P("force_rate_max", 0.0, unit="N/s", range=(0.0, 1e7), description="force reference rate limit (0: none)"),
     P("workspace_lo", [-2.0, -2.0, -2.0], unit="m", range=(-10.0, 10.0), length=3, description="goal box, low corner"),
     P("workspace_hi", [2.0, 2.0, 2.0], unit="m", range=(-10.0, 10.0), length=3, description="goal box, high corner"),
@@ -112,7 +116,8 @@ def servo_config(p, n: int) -> ServoConfig:
         workspace_hi=np.array(p.workspace_hi), blend_time=p.blend_time, coefficients_max_age=p.coefficients_max_age,
         wrench_max_age=p.wrench_max_age, hold_damping=p.hold_damping, contact_force=p.contact_force,
         impact_time=p.impact_time, kv_impact=p.kv_impact, approach_speed=p.approach_speed, i_limit=p.i_limit,
-        singular_posture=p.singular_posture, switch_rate=p.switch_rate)
+        singular_posture=p.singular_posture, switch_rate=p.switch_rate, contact_force_max=p.contact_force_max,
+        retreat_distance=p.retreat_distance)
 
 
 def strategy_options(p) -> StrategyOptions:

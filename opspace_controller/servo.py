@@ -124,6 +124,11 @@ class ServoConfig:
     """Free motion in force-controlled directions: approach speed along the commanded force [m/s]."""
     i_limit: float = 50.0
     """Clamp of the force integral [N, N m]."""
+    contact_force_max: float = 0.0
+    """Contact-force ceiling [N] (0: none): a measured |force| above it trips a controlled retreat --
+    every axis motion-controlled, the goal ``retreat_distance`` away from the surface along the force."""
+    retreat_distance: float = 0.02
+    """How far the retreat backs off [m]."""
     switch_rate: float = 150.0
     """Rate the bidirectional hybrid switch is evaluated at [Hz] (Volpe & Khosla 1993 sec. 6.4: 150 Hz)."""
     singular_posture: float = 1.0
@@ -185,13 +190,17 @@ class OpspaceServo:
         self._tau_prev: np.ndarray | None = None
         self._t_prev: float | None = None
         self.fault = ""                             # set by the caller (bad input) -> hold
+        self.retreat_reason = ""                    # non-empty while retreating from a contact-force ceiling trip
+        self.ceiling_trips = 0
 
     # ------------------------------------------------------------------ commands
     def set_task(self, t: float, selection: TaskSelection, gains: TaskGains, switch_on: float = 0.0,
                  switch_off: float = 0.0) -> None:
         """New Omega / Omega~ and gains, blended in over ``blend_time`` from time t [s].  switch_on /
-        switch_off [N]: hybrid switching thresholds (0: contact above ``contact_force``, unidirectional)."""
+        switch_off [N]: hybrid switching thresholds (0: contact above ``contact_force``, unidirectional).
+        A new task ends a safety retreat (the user has re-commanded the arm)."""
         selection, gains = selection.check(), gains.check()
+        self.retreat_reason = ""
         on, off = float(switch_on), float(switch_off)
         switch = None
         if on > 0 or off > 0:                               # ValueError unless 0 <= off < on
@@ -300,6 +309,9 @@ class OpspaceServo:
         if self._goal is None:
             self._goal = (p.copy(), R.copy())                # hold where we start
         f6 = np.zeros(6) if f_meas is None else np.asarray(f_meas, dtype=float).reshape(6)
+        fn = float(np.linalg.norm(f6[:3]))
+        if cfg.contact_force_max > 0 and fn > cfg.contact_force_max and not self.retreat_reason:
+            self._retreat(t, p, R, f6[:3] / fn, fn)
         # blended selection and gains (no jump on a new task spec)
         a = self._alpha(t, self._sel_t)
         if a >= 1.0:
@@ -369,9 +381,20 @@ class OpspaceServo:
         tau = self._limit(tau, dt)
         return ServoOutput(tau=tau, terms={k: getattr(terms, k) for k in ("task", "nullspace", "coriolis",
                                                                           "gravity")},
-                           phase=phase, x=p, R=R, xd=xd6, f=f6, f_err=f_err6, hold_reason="")
+                           phase=phase, x=p, R=R, xd=xd6, f=f6, f_err=f_err6, hold_reason=self.retreat_reason)
 
     # ------------------------------------------------------------------ pieces
+    def _retreat(self, t: float, p: np.ndarray, R: np.ndarray, f_dir: np.ndarray, fn: float) -> None:
+        """Contact-force ceiling tripped: every axis motion-controlled (blended over ``blend_time``) toward
+        a goal ``retreat_distance`` back from the surface (against the force the tool exerts)."""
+        cfg = self.cfg
+        self.set_task(t, TaskSelection(), self._gains, 0.0, 0.0)
+        self.set_force(t, np.zeros(6))
+        self.set_goal(t, p - cfg.retreat_distance * f_dir, R)
+        self.ceiling_trips += 1
+        self.retreat_reason = (f"contact force {fn:.1f} N above the {cfg.contact_force_max:g} N ceiling: "
+                               f"retreated {cfg.retreat_distance:g} m (a new TaskSpec resumes)")
+
     def _force_law_step(self, t: float, st: StrategyState, ref: StrategyReference, dt: float):
         """(task-frame wrench, phase) of the force law; during a change of law, the blend of old and new."""
         if dt <= 0 and self._last_fa is not None:          # the same instant again: the same output

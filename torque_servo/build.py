@@ -18,6 +18,9 @@ CHECKS = [
     Check("gravity hold needs a gravity model", lambda p: p.robot != "puma560" and p.stale_command_action
           == "gravity_hold" and f"stale_command_action 'gravity_hold' needs robot 'puma560' ({p.robot!r} has no "
           "gravity model): use 'zero' or 'auto'"),
+    Check("torque limits per joint", lambda p: any(len(v) not in (0, len(p.joints)) for v in (
+        p.torque_limit, p.torque_rate_limit)) and f"torque_limit / torque_rate_limit: one value per joint "
+          f"({len(p.joints)}) or []"),
     Check("hold damping per joint", lambda p: len(p.hold_damping) not in (0, len(p.joints))
           and f"hold_damping: {len(p.hold_damping)} values for {len(p.joints)} joints (or [] for the default)")]
 """Cross-parameter checks of the node's schema (parameters.yaml)."""

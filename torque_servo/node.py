@@ -32,6 +32,7 @@ from force_graph.services import add_arm_with_token, add_set_bool
 from force_graph.startup import announce
 from torque_servo.arming import ArmGate
 from torque_servo.build import CHECKS, SENSOR_RANGE_V, JointStates, build, status, watchdog_log
+from torque_servo.limits import CommandLimiter
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=CHECKS)
 
@@ -47,6 +48,7 @@ class TorqueServoNode(Node):
             JointOrder(p.joints, self.diagnostics, key) for key in ("rejected", "rejected_sensor", "rejected_states"))
         b = build(p, watchdog_log(self.get_logger(), self.diagnostics, p.ramp_time))   # law, g_s, N, watchdog
         self.law, self.g_s, self.gear, self.wd, self.servo = b.law, b.g_s, b.gear, b.wd, b.servo
+        self.limits = CommandLimiter(p.torque_limit, p.torque_rate_limit, b.n)      # counted below
         self.tau_d, self.cons, self._js, self._cmd_seen = np.zeros(b.n), np.zeros(b.n, dtype=bool), None, -1
         self.js_in = JointStates(self._state_order, self.gear, b.hold is not None)  # (N q_dot, q, q_dot)
         self.latest, self._vel, self._sensor_stamps = LatestSample(self.diagnostics), ByStamp(), ByStamp()
@@ -66,7 +68,8 @@ class TorqueServoNode(Node):
             self.lockstep.need("command", lambda s: self._cmd_seen >= s, degrade=True)
         # the writer last: a lockstep plant that sees it has (very likely) matched our readers already
         self.pub = self.create_publisher("force_graph_msgs/msg/ActuatorCommand", "actuator_command", qos.COMMANDS)
-        self.diagnostics.counters.update(dict.fromkeys(("rejected_sensor", "rejected_stamp"), 0))
+        self.diagnostics.counters.update(dict.fromkeys(("rejected_sensor", "rejected_stamp", "clamped_torque",
+                                                        "clamped_torque_rate"), 0))
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
         self.loop = self.create_timer(1.0 / rate if self.mode == "realtime" else 0.005, self._tick)
@@ -87,7 +90,10 @@ class TorqueServoNode(Node):
         if tau is None or cons is None:                  # refused: the last good command stays in force
             self.get_logger().warn("refused JointTorqueCommand; last good command kept", throttle_s=1.0)
         else:
-            self.tau_d, self.cons = tau, cons > 0.5
+            self.tau_d, clamped, rated = self.limits(stamp * 1e-9 if self.mode == "lockstep" else self.now(), tau)
+            self.diagnostics.count("clamped_torque", int(clamped.sum()))
+            self.diagnostics.count("clamped_torque_rate", int(rated.sum()))
+            self.cons = cons > 0.5
             self.wd.command_received(stamp * 1e-9 if self.mode == "lockstep" else self.now())
         if self.mode == "lockstep":                      # the controller answered sample <= stamp
             self._cmd_seen = max(self._cmd_seen, stamp)

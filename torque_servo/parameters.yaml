@@ -16,6 +16,10 @@ command_timeout: {type: float, default: 3.0, unit: periods, range: [1.0, 10000.0
                   description: "age of the last valid command that trips the watchdog"}
 sensor_timeout: {type: float, default: 0.0, unit: s, range: [0.0, 10.0],
                  description: "age of a stale torque sensor sample (0: 10 periods, at least 10 ms)"}
+torque_limit: {type: list, default: [], unit: N.m, range: [0.0, 10000.0],
+               description: "|commanded joint torque| clipped here, per joint ([]: none beyond the law's own clip); counted as clamped_torque"}
+torque_rate_limit: {type: list, default: [], unit: N.m/s, range: [0.0, 10000000.0],
+                    description: "change of the commanded joint torque between commands limited to this rate, per joint ([]: none); counted as clamped_torque_rate"}
 ramp_time: {type: float, default: 0.05, unit: s, range: [0.001, 10.0],
             description: "ramp to zero torque, or blend from the last command into the safe hold"}
 stale_command_action: {type: str, default: auto, choices: [auto, zero, gravity_hold],

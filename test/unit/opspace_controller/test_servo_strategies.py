@@ -167,3 +167,20 @@ def test_change_of_strategy_is_bumpless(puma, new):
 
 def test_hybrid_id_is_the_pi_law(puma):
     assert make_force_law(STRATEGY_HYBRID, KF_P, KF_I, 50.0).name == "pi_force"
+
+
+def test_contact_force_ceiling_trips_a_controlled_retreat(puma):
+    servo = _force_servo(puma, contact_force_max=50.0, retreat_distance=0.02)
+    q = puma560().q_home
+    c = puma(q)
+    o = servo.step(0.0, q, np.zeros(6), c, 0.0, np.array([0, 0, -40.0, 0, 0, 0]), 0.0)
+    assert o.hold_reason == "" and servo.ceiling_trips == 0                     # below the ceiling
+    o = servo.step(0.004, q, np.zeros(6), c, 0.0, np.array([0, 0, -80.0, 0, 0, 0]), 0.0)
+    assert servo.ceiling_trips == 1 and "ceiling" in o.hold_reason
+    assert np.all(servo.selection.sigma_f) and np.all(servo.selection.sigma_tau)  # every axis motion-controlled
+    np.testing.assert_allclose(servo.goal[0], o.x + np.array([0, 0, 0.02]), atol=1e-12)  # 2 cm off the surface
+    for k in range(2, 10):                                                       # latched: one trip, no re-trip
+        o = servo.step(0.004 * k, q, np.zeros(6), c, 0.0, np.array([0, 0, -90.0, 0, 0, 0]), 0.0)
+    assert servo.ceiling_trips == 1 and o.phase == PHASE_FREE_MOTION
+    servo.set_task(0.05, TaskSelection(sigma_f=np.array([True, True, False])), TaskGains())
+    assert servo.step(0.054, q, np.zeros(6), c, 0.0, np.zeros(6), 0.0).hold_reason == ""   # a new task resumes
