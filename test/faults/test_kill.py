@@ -29,10 +29,13 @@ def test_kill_commander_lockstep_servo_reaches_zero_volts_in_stated_time_then_re
         loop = TorqueLoop(graph, probe, tmp_path / "bag", "lockstep")
         loop.wait_running(150)
         loop.kill(loop.commander)
-        t_last = max(loop.cmd)                                   # plant time of the last command
         stated_ns = int(round(((COMMAND_TIMEOUT + 1) * PERIOD + RAMP_TIME) * 1e9))
-        loop.spin_until(lambda: loop.act and loop.act[-1][0] > t_last + stated_ns + 50 * PERIOD_NS, 30,
-                        "the loop to run past the stated time")
+        # the probe may not have processed the commander's last commands yet (a loaded machine): let the
+        # loop run on, then take the last command; once it ran past that one too, judge
+        for what in ("the loop to run on after the kill", "the loop to run past the stated time"):
+            t_last = max(loop.cmd)                               # plant time of the last command seen
+            loop.spin_until(lambda: loop.act and loop.act[-1][0] > t_last + stated_ns + 50 * PERIOD_NS, 30, what)
+        assert max(loop.cmd) == t_last                           # no command after the kill
         after = [(t, u) for t, u in loop.act if t > t_last + stated_ns]
         assert after and all(u == (0.0,) for _, u in after), after[:5]
         ramp = [(t, u) for t, u in loop.act if t_last < t <= t_last + stated_ns]
@@ -55,11 +58,18 @@ def test_kill_servo_realtime_plant_amplifier_watchdog_zero_volts(graph, domain_i
     with _probe(domain_id) as probe:
         loop = TorqueLoop(graph, probe, tmp_path / "bag", "realtime")
         loop.wait_running(200)
-        d0 = loop.fresh_diag("/sim_plant")
-        d1 = loop.fresh_diag("/sim_plant")
-        driven = (int(d1["steps"]) - int(d0["steps"])) - (int(d1["stale_command_periods"])
-                                                          - int(d0["stale_command_periods"]))
-        assert driven > 0, (d0, d1)                               # periods with a fresh command before the kill
+
+        def driven() -> tuple[int, dict, dict]:
+            d0, d1 = loop.fresh_diag("/sim_plant"), loop.fresh_diag("/sim_plant")
+            return ((int(d1["steps"]) - int(d0["steps"])) - (int(d1["stale_command_periods"])
+                                                             - int(d0["stale_command_periods"])), d0, d1)
+        # periods with a fresh command before the kill (a starved realtime loop may miss every period of a
+        # diagnostics window on a loaded machine: wait for a window in which it drove the plant)
+        for _ in range(20):
+            n, d0, d1 = driven()
+            if n > 0:
+                break
+        assert n > 0, (d0, d1)
         loop.kill(loop.servo)
         a = loop.fresh_diag("/sim_plant")                         # published after the kill
         b = loop.fresh_diag("/sim_plant")
