@@ -44,9 +44,12 @@ def test_sim_plant_pause_holds_the_state_and_reset_returns(graph, domain_id):
         assert len(held) == 1, held                                               # paused: state held
         r = _call(probe, "std_srvs/srv/Trigger", "/sim_plant/reset")
         assert r.success
+        # states published before the reset may still be queued at a loaded probe: wait for q0, then it stays
+        probe.spin(until=lambda: abs(states[-1].position[0]) < 1e-3, timeout=10)
+        assert abs(states[-1].position[0]) < 1e-3                                 # back at q0 = 0
         n = len(states)
         probe.spin(until=lambda: len(states) > n + 20, timeout=10)
-        assert abs(states[-1].position[0]) < 1e-3                                 # back at q0 = 0
+        assert all(abs(s.position[0]) < 1e-3 for s in states[n:]), states[-1].position  # held there (paused)
 
 
 def test_torque_servo_disarmed_sends_exactly_zero(graph, domain_id):
