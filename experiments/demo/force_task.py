@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import time
 from dataclasses import dataclass
@@ -76,6 +77,13 @@ def _pose_msg(pub, p, quat):
     return m
 
 
+def _replace_old_bag(bag) -> None:
+    """The demo rewrites its outputs: a bag of an earlier run in the output folder goes (anything else there
+    that is not a bag stays, and the recorder then refuses to overwrite it, saying so)."""
+    if bag.is_dir() and all(f.suffix in (".mcap", ".yaml") for f in bag.iterdir()):
+        shutil.rmtree(bag)
+
+
 def run(out, short: bool = False, domain_id: int | None = None, timeout: float = 240.0) -> dict:
     """Start the graph, play the user's script, record; returns the records by plant time."""
     domain = domain_id if domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", 60 + os.getpid() % 40))
@@ -100,6 +108,7 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
         g.start("force_sensor_driver", params=sim)
         g.start("dynamics_coefficients", params={**sim, "mode": "lockstep", "rate": 100.0})
         g.start("opspace_controller", params=CONTROLLER_PARAMS)
+        _replace_old_bag(out / "bag")
         rec = g.start_command(fgraph_argv("bag", "record", "-a", "-o", str(out / "bag")), "recorder")
         for topic in ("/joint_torque_command", "/dynamics/coefficients", "/ft_sensor/wrench", "/opspace/task_spec"):
             g.wait_for_topic(topic, publishers=1, subscribers=2, timeout=60)
