@@ -21,6 +21,7 @@ updates, one clock read: no formatting happens between two emitted lines.
 
 from __future__ import annotations
 
+import abc
 import os
 import sys
 import time
@@ -58,7 +59,7 @@ def _is_tty(stream: TextIO) -> bool:
 _active_tty: list["_Line"] = []
 
 
-class _Line:
+class _Line(abc.ABC):
     """Common part of :class:`Bar` and :class:`Status`: throttling, TTY vs plain line, on/off."""
 
     def __init__(self, desc: str, *, stream: TextIO | None, interval_s: float | None,
@@ -102,11 +103,13 @@ class _Line:
             self.stream.flush()
             self.lines += 1
 
+    @abc.abstractmethod
     def _draw(self) -> None:
-        raise NotImplementedError
+        """Redraw the line in place (TTY)."""
 
+    @abc.abstractmethod
     def _plain(self, now: float) -> str:
-        raise NotImplementedError
+        """The plain line printed off a TTY."""
 
     def close(self) -> None:
         """Final line (plain mode) or final redraw left on screen (TTY mode); idempotent."""
