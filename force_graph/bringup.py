@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import dds_config
+from . import dds_config, qos
 from .launch import Graph, LaunchError, fgraph_argv
 from .node import Node
 from .ros_args import RosArgsError, load_params_file
@@ -104,12 +104,12 @@ class Status:
         self.state = None
         node.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: self.diag.update(
             {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
-        node.create_subscription("force_graph_msgs/msg/OpspaceState", "/opspace/state", self._on_state)
-
-    def _on_state(self, msg) -> None:
-        self.state = msg
+        # polled when the line is drawn: no wake-up per 200 Hz (1 kHz modern) state message
+        self._state = node.create_subscription("force_graph_msgs/msg/OpspaceState", "/opspace/state", None,
+                                               qos.DEFAULT.replace(depth=1), polled=True)
 
     def line(self, t: float) -> str:
+        self.state = self._state.take_latest() or self.state
         def rate(name: str) -> str:
             v = self.diag.get(f"/{name}", {}).get("rate_achieved_hz")
             return f"{float(v):.0f} Hz" if v not in (None, "nan") else "-"

@@ -15,6 +15,11 @@ Execution model (``executor``; unnamed: ``$FG_EXECUTOR``, else ``"listener"``):
   reader that is not spun loses the oldest, as in ROS 2.
 - ``"listener"``: Cyclone's listener thread takes each sample, deserialises it and queues
   the callback; the spinning thread runs the queue (two wake-ups per sample).
+- ``"paced"``: the wait-set executor, but its blocking wait is for the next timer (and queued
+  work) only: the samples that arrived meanwhile are taken, in order, just before a due timer
+  runs.  For a node whose work is a periodic loop on the latest inputs (every realtime node
+  here): one wake-up per period instead of one per sample.  A node without timers waits for
+  samples as with ``"waitset"``.
 
 Either way due timers and callbacks run one at a time on the spinning thread, so a node's
 callbacks never run concurrently.  A subscription created with ``inline=True`` runs its
@@ -55,7 +60,8 @@ from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 
 _ANY = SampleState.Any | ViewState.Any | InstanceState.Any
-EXECUTORS = ("waitset", "listener")
+EXECUTORS = ("waitset", "listener", "paced")
+WAITSET_EXECUTORS = ("waitset", "paced")
 ENV_EXECUTOR = "FG_EXECUTOR"
 TAKE_BATCH = 64          # samples taken per reader per wake-up (timers are checked between batches)
 _DDS_INFINITY = 2**63 - 1
@@ -160,8 +166,9 @@ class Publisher:
 class Subscription:
     """A DDS reader on a ROS topic; the callback gets the message (or ``(bytes, info)`` if raw)."""
 
-    def __init__(self, node: "Node", msg_type, topic: str, callback: Callable, profile: qos_mod.QosProfile,
-                 raw: bool = False, inline: bool = False, on_deadline_missed: Callable[[int], None] | None = None):
+    def __init__(self, node: "Node", msg_type, topic: str, callback: Callable | None, profile: qos_mod.QosProfile,
+                 raw: bool = False, inline: bool = False, on_deadline_missed: Callable[[int], None] | None = None,
+                 polled: bool = False):
         self.node = node
         self.msg_type = _msg_class(msg_type)
         self.ros_type = msgs.ros_type_of(self.msg_type)
@@ -170,15 +177,16 @@ class Subscription:
         self.qos = profile
         self.raw = raw
         self.inline = inline
+        self.polled = polled  # no callback: the owner calls take_latest() when it wants a value
         self.received = 0
         self.malformed = 0
         self.deadline_missed = 0
         self.on_deadline_missed = on_deadline_missed
         self._topic = node._dds_topic(self.msg_type, self.topic_name)
-        self.waitset = node.executor == "waitset" and not inline  # taken by the spinning thread
+        self.waitset = node.executor in WAITSET_EXECUTORS and not inline and not polled  # taken by the spinning thread
         # Until the node first spins, the listener takes and queues samples (nothing is lost to a
         # KEEP_LAST history during start-up); then the wait-set takes over (Node._start_waitset).
-        live = self.waitset and node._waitset_live
+        live = (self.waitset and node._waitset_live) or polled
         self._listener = Listener(on_requested_deadline_missed=self._on_deadline) if live else \
             Listener(on_data_available=self._on_data, on_requested_deadline_missed=self._on_deadline)
         self.reader = DataReader(node._readers_parent, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)),
@@ -238,6 +246,18 @@ class Subscription:
         else:
             self.node._enqueue(self.callback, item)
 
+    def take_latest(self):
+        """Polled subscription: the newest valid sample that arrived since the last call (decoded,
+        as the callback would get it), or None.  No wake-up per sample: a status display's view
+        of a fast topic (use a KEEP_LAST(1) profile)."""
+        try:
+            samples = ddspy_take(*self._take_args)
+        except Exception:  # entity deleted during shutdown
+            return None
+        valid = [] if isinstance(samples, int) else [s for s in samples if s[1].valid_data]
+        self.received += max(len(valid) - 1, 0)  # _decode counts the one it decodes
+        return self._decode(*valid[-1]) if valid else None
+
     def _take_and_run(self) -> int:
         """Wait-set executor, spinning thread: take up to TAKE_BATCH samples and run the callback
         on each; returns the number of samples taken (valid or not)."""
@@ -269,6 +289,7 @@ class Node:
                  executor: str | None = None, partition: str | None = None):
         """``partition``: DDS partition of every endpoint (None: ``$FG_PARTITION``, '' the default)."""
         self.executor = default_executor() if executor is None else executor
+        self._executor_chosen = executor is not None or bool(os.environ.get(ENV_EXECUTOR))
         if self.executor not in EXECUTORS:
             raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got '{self.executor}'")
         self.ros_args = ros_args.parse(list(args or []))
@@ -306,18 +327,14 @@ class Node:
         self.partition = qos_mod.partition_name(partition)       # '' = the default partition (ROS 2's)
         self.participant = DomainParticipant(self.domain_id, qos=Qos(Policy.Userdata(b"enclave=/;")))
         self._writers_parent, self._readers_parent = qos_mod.partition_parents(self.participant, self.partition)
-        self._ws = self._guard = 0
+        self._ws = self._ws_idle = self._guard = 0
         self._ws_subs: dict[int, Subscription] = {}  # read condition handle -> subscription
         self._ws_pending: list[Subscription] = []     # still on the listener until the first spin
         self._waitset_live = False
         self._ws_xs = (ctypes.c_ssize_t * 1)()
         self._guard_flag = ctypes.c_bool()
-        if self.executor == "waitset":  # children of the participant: deleted with it
-            c = _c()
-            self._ws = c.create_waitset(self.participant._ref)
-            self._guard = c.create_guardcondition(self.participant._ref)
-            if self._ws < 0 or self._guard < 0 or c.waitset_attach(self._ws, self._guard, 0) < 0:
-                raise RuntimeError(f"cannot create the wait-set executor ({self._ws}, {self._guard})")
+        if self.executor in WAITSET_EXECUTORS:
+            self._create_waitset()
         self.logger = Logger(self.fully_qualified_name, level=self.ros_args.log_level or "INFO")
         if self.partition:
             self.logger.info(f"DDS partition '{self.partition}' ({qos_mod.ENV_PARTITION}): "
@@ -366,10 +383,14 @@ class Node:
     def create_subscription(self, msg_type, topic: str, callback: Callable,
                             qos: qos_mod.QosProfile = qos_mod.DEFAULT, *, raw: bool = False,
                             inline: bool = False,
-                            on_deadline_missed: Callable[[int], None] | None = None) -> Subscription:
-        """Subscribe; ``on_deadline_missed(total_count)`` runs when a ``qos.watchdog`` deadline passes."""
+                            on_deadline_missed: Callable[[int], None] | None = None,
+                            polled: bool = False) -> Subscription:
+        """Subscribe; ``on_deadline_missed(total_count)`` runs when a ``qos.watchdog`` deadline passes.
+        ``polled``: no callback (pass None), the caller takes samples with ``take_latest()``."""
+        if polled != (callback is None):
+            raise ValueError("a polled subscription has no callback, any other one needs one")
         sub = Subscription(self, msg_type, topic, callback, qos, raw=raw, inline=inline,
-                           on_deadline_missed=on_deadline_missed)
+                           on_deadline_missed=on_deadline_missed, polled=polled)
         self.subscriptions.append(sub)
         self._announce()
         return sub
@@ -492,6 +513,36 @@ class Node:
             with self._cond:
                 self._cond.notify()
 
+    def _create_waitset(self) -> None:
+        c = _c()  # children of the participant: deleted with it
+        self._ws = c.create_waitset(self.participant._ref)
+        self._guard = c.create_guardcondition(self.participant._ref)
+        self._ws_idle = c.create_waitset(self.participant._ref)   # the guard only: "paced" waits here
+        if self._ws < 0 or self._guard < 0 or self._ws_idle < 0 or c.waitset_attach(self._ws, self._guard, 0) < 0 \
+                or c.waitset_attach(self._ws_idle, self._guard, 0) < 0:
+            raise RuntimeError(f"cannot create the wait-set executor ({self._ws}, {self._ws_idle}, {self._guard})")
+
+    def prefer_executor(self, executor: str) -> None:
+        """The executor this node's own mode wants, unless ``executor=`` or ``$FG_EXECUTOR``
+        chose one; before the first spin only.  Realtime nodes prefer ``"paced"`` (one wake-up per
+        period, no thread hand-off per sample: bench/cpu_per_message.py, bench/graph_rates.py),
+        lockstep and replay the listener (no sample lost to a burst).  Only a change from the
+        listener is possible: the readers made so far keep their listener until the first spin,
+        then the wait-set takes them over."""
+        if executor not in EXECUTORS:
+            raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got '{executor}'")
+        if self._executor_chosen or executor == self.executor or self.executor != "listener":
+            return
+        if self._active:
+            raise RuntimeError("the executor is chosen before the first spin")
+        with self._exec_lock, self._cond:
+            self.executor = executor
+            self._create_waitset()
+            for sub in self.subscriptions:
+                if not sub.inline and not sub.polled:
+                    sub.waitset = True
+                    self._attach_reader(sub, pending=True)
+
     def _attach_reader(self, sub: Subscription, pending: bool) -> None:
         c = _c()
         rc = c.create_readcondition(sub.reader._ref, _ANY)
@@ -563,6 +614,8 @@ class Node:
         with self._exec_lock:
             if not self._waitset_live:
                 self._start_waitset()
+            if self.executor == "paced" and any(tm.time_until_due() is not None for tm in self._timers):
+                return self._spin_once_paced(timeout)
             ran = False
             queue = self._queue
             if queue:  # work queued by other threads (services, deadline callbacks, deliver(), start-up)
@@ -589,6 +642,33 @@ class Node:
             if ran and self._timers:
                 self._take_ready(0)  # arrived while those callbacks ran: before the timers too
             return self._run_due_timers() or ran
+
+    def _spin_once_paced(self, timeout: float | None) -> bool:
+        """"paced": run queued work; take the samples and run the timers only when one is due;
+        else sleep until the next deadline (or ``timeout``, or queued work) and look again."""
+        ran = bool(self._queue)
+        if ran:
+            self._run_queued()
+        if self._fire_paced():
+            return True
+        if ran or self._shutdown.is_set():
+            return ran
+        wait = min(d for d in (tm.time_until_due() for tm in self._timers) if d is not None)
+        wait = wait if timeout is None else min(wait, timeout)
+        c = _c()
+        if c.waitset_wait(self._ws_idle, self._ws_xs, 1, max(0, int(wait * 1e9))) > 0:
+            c.take_guardcondition(self._guard, self._guard_flag)   # woken for queued work
+        if self._queue:
+            self._run_queued()
+            ran = True
+        return self._fire_paced() or ran
+
+    def _fire_paced(self) -> bool:
+        if not any(tm.due() for tm in self._timers):
+            return False
+        self._take_ready(0)  # the samples that arrived since the last period, then the timers
+        self._run_due_timers()
+        return True
 
     def _run_queued(self) -> None:
         queue = self._queue
@@ -639,7 +719,7 @@ class Node:
         children += list(self._topics.values()) + [self._discovery_writer]
         with self._exec_lock:
             delete_participant(self.participant, children)  # the wait-set and its conditions with it
-            self._ws = self._guard = 0
+            self._ws = self._ws_idle = self._guard = 0
             self._ws_subs = {}
 
     def __enter__(self):

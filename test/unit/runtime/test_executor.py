@@ -13,7 +13,7 @@ from force_graph import node as node_mod, qos
 from force_graph.clock import NS, ns_to_stamp
 from force_graph.node import ENV_EXECUTOR, Node
 
-EXECUTORS = ["waitset", "listener"]
+EXECUTORS = ["waitset", "listener", "paced"]
 WRENCH = "geometry_msgs/msg/WrenchStamped"
 
 
@@ -205,3 +205,96 @@ def test_queued_work_runs_on_the_executor(domain_id, executor):
             pub.publish(msg)  # one real sample, then silence: the deadline passes
             assert _wait(None, lambda: len(got) == 2 and missed)
             assert threads <= sp.idents
+
+
+def test_prefer_executor_moves_a_listener_node_to_paced_losing_nothing(domain_id, monkeypatch):
+    """A node built on the listener that prefers "paced" (what realtime nodes do) keeps the
+    samples its listener queued before the first spin and takes the later ones from the wait-set,
+    in order; an explicit choice (executor= or $FG_EXECUTOR) is never overridden."""
+    monkeypatch.delenv(ENV_EXECUTOR, raising=False)
+    keep_all = qos.DEFAULT.replace(history=qos.KEEP_ALL)
+    with Node("pref_pub", domain_id=domain_id, install_signal_handlers=False) as pub_node, \
+            Node("pref_sub", domain_id=domain_id, install_signal_handlers=False) as node:
+        got = []
+        node.create_subscription(WRENCH, "/exec/pref", lambda m: got.append(int(m.wrench.force.x)), keep_all)
+        pub = pub_node.create_publisher(WRENCH, "/exec/pref", keep_all)
+        assert _wait(None, lambda: pub.matched_count)
+        msg = pub.msg_type()
+        for k in range(50):  # before the switch: taken by the listener, queued
+            msg.wrench.force.x = float(k)
+            pub.publish(msg)
+        assert _wait(None, lambda: len(node._queue) == 50)
+        assert node.executor == "listener"
+        node.prefer_executor("paced")
+        node.create_timer(0.002, lambda: None)  # paced: samples are taken when a timer falls due
+        assert node.executor == "paced" and node._ws > 0
+        for k in range(50, 100):
+            msg.wrench.force.x = float(k)
+            pub.publish(msg)
+        assert _wait(node, lambda: len(got) == 100)
+        assert got == list(range(100))
+        with pytest.raises(RuntimeError, match="before the first spin"):
+            node._executor_chosen = False
+            node.executor = "listener"
+            node.prefer_executor("waitset")
+    with Node("pref_explicit", domain_id=domain_id, executor="listener", install_signal_handlers=False) as n:
+        n.prefer_executor("waitset")
+        assert n.executor == "listener"
+    monkeypatch.setenv(ENV_EXECUTOR, "listener")
+    with Node("pref_env", domain_id=domain_id, install_signal_handlers=False) as n:
+        n.prefer_executor("waitset")
+        assert n.executor == "listener"
+    with Node("pref_bad", domain_id=domain_id, install_signal_handlers=False) as n, \
+            pytest.raises(ValueError, match="executor"):
+        n.prefer_executor("threads")
+
+
+@pytest.mark.parametrize("executor", EXECUTORS)
+def test_polled_subscription_gives_the_newest_sample_and_runs_no_callback(domain_id, executor):
+    with Node("poll_pub", domain_id=domain_id, install_signal_handlers=False) as pub_node, \
+            Node("poll_sub", domain_id=domain_id, executor=executor, install_signal_handlers=False) as node:
+        with pytest.raises(ValueError, match="polled"):
+            node.create_subscription(WRENCH, "/exec/poll", lambda m: None, polled=True)
+        with pytest.raises(ValueError, match="polled"):
+            node.create_subscription(WRENCH, "/exec/poll", None)
+        sub = node.create_subscription(WRENCH, "/exec/poll", None, qos.DEFAULT.replace(depth=1), polled=True)
+        pub = pub_node.create_publisher(WRENCH, "/exec/poll")
+        assert _wait(None, lambda: pub.matched_count)
+        assert sub.take_latest() is None
+        msg = pub.msg_type()
+        for k in range(5):
+            msg.wrench.force.x = float(k)
+            pub.publish(msg)
+        newest = []
+        assert _wait(node, lambda: (newest.append(sub.take_latest()), newest[-1] is not None
+                                    and newest[-1].wrench.force.x == 4.0)[1])
+        assert not node._queue and sub.take_latest() is None  # nothing queued for the executor, all taken
+
+
+@pytest.mark.parametrize("executor", ["paced", "waitset"])
+def test_paced_takes_samples_only_when_a_timer_falls_due(domain_id, executor):
+    """"paced": a sample published just after a 0.3 s timer fired waits for its next firing (the
+    callback runs when the timer is due, right before it); "waitset" runs it as it arrives."""
+    with Node("pace_pub", domain_id=domain_id, install_signal_handlers=False) as pub_node, \
+            Node("pace_sub", domain_id=domain_id, executor=executor, install_signal_handlers=False) as node:
+        events, due_at_sample = [], []
+        tm = node.create_timer(0.3, lambda: events.append("timer"))
+
+        def on_sample(m):
+            events.append("sample")
+            due_at_sample.append(tm.time_until_due() <= 0)
+        node.create_subscription(WRENCH, "/exec/pace", on_sample)
+        pub = pub_node.create_publisher(WRENCH, "/exec/pace")
+        assert _wait(None, lambda: pub.matched_count)
+        with _Spinner(node):
+            for k in range(3):
+                n_timer = events.count("timer")
+                assert _wait(None, lambda: events.count("timer") > n_timer)  # just fired
+                pub.publish(pub.msg_type())
+                assert _wait(None, lambda: events.count("sample") == k + 1)
+        if executor == "paced":
+            assert due_at_sample == [True] * 3
+            assert all(events[i + 1] == "timer" for i, e in enumerate(events[:-1]) if e == "sample")
+        else:
+            assert due_at_sample == [False] * 3
+
