@@ -140,11 +140,15 @@ def test_sigstop_commander_lockstep_past_the_wait_then_sigcont(graph, domain_id,
         loop.wait_running(100)
         loop.commander.signal(signal.SIGSTOP)
         try:
-            t_last = max(loop.cmd)
             stated_ns = int(round(((COMMAND_TIMEOUT + 1) * PERIOD + RAMP_TIME) * 1e9))
-            loop.spin_until(lambda: loop.act and loop.act[-1][0] > t_last + stated_ns + 20 * PERIOD_NS, 30,
-                            "the plant to run past the stated time")
-            assert all(u == (0.0,) for t, u in loop.act if t > t_last + stated_ns)
+            # as for the kill above: the probe may still hold commands sent before the stop (a loaded
+            # machine); let the loop run on, take the last command, and judge once it ran past that one too
+            for what in ("the plant to run on after the stop", "the plant to run past the stated time"):
+                t_last = max(loop.cmd)
+                loop.spin_until(lambda: loop.act and loop.act[-1][0] > t_last + stated_ns + 20 * PERIOD_NS, 30, what)
+            assert max(loop.cmd) == t_last                       # no command while stopped
+            after = [(t, u) for t, u in loop.act if t > t_last + stated_ns]
+            assert after and all(u == (0.0,) for _, u in after), [x for x in after if x[1] != (0.0,)][:5]
         finally:
             loop.commander.signal(signal.SIGCONT)
         n = len(loop.act)
