@@ -53,6 +53,7 @@ bench: setup
 	$(PY) bench/recorder_flood.py --seconds 3
 	$(PY) bench/opspace_step.py
 	$(PY) bench/graph_rates.py --seconds 10
+	$(PY) bench/wakeup_cost.py --seconds 5
 
 # Committed reference documentation: parameter tables from the nodes' declarations, experiment reports.
 docs: setup
