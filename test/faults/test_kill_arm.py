@@ -10,6 +10,7 @@
   (bounds and the old zero-volt behaviour, which lets it fall: test_safe_hold.py).
 The other nodes stay up in every case.
 """
+import math
 import signal
 
 import pytest
@@ -66,9 +67,21 @@ def test_kill_a_node_of_the_arm_graph(graph, domain_id, victim):
             assert len(after) > 50 and all(u != (0.0,) * 6 for u in after), after[:3]    # held, not limp
             assert any("blending into the safe hold" in line for line in procs["torque_servo"].lines)
         else:
-            t_last = max(coeffs if victim == "dynamics_coefficients" else wrenches)
-            bound = t_last + int(MAX_AGE * 1e9) + 2 * T_NS
-            probe.spin(until=lambda: t() > bound + 100 * T_NS, timeout=120)
+            # the probe may still hold samples the victim wrote before the kill (a loaded machine; the
+            # wrench is best effort, and the controller may have one the probe has not taken yet): let
+            # the graph run on, take the victim's last sample, and judge once it ran past that one too
+            # -- and may have lost some: the controller's own report (stamp - age of the input it used) counts too
+            seen, age = (coeffs, "coefficients_age") if victim == "dynamics_coefficients" else (wrenches, "wrench_age")
+
+            def last_input() -> int:
+                used = [stamp_to_ns(s.header.stamp) - int(round(getattr(s, age) * 1e9)) for s in states
+                        if math.isfinite(getattr(s, age))]
+                return max(seen + used)
+            for _ in range(2):
+                t_last = last_input()
+                bound = t_last + int(MAX_AGE * 1e9) + 2 * T_NS
+                probe.spin(until=lambda: t() > bound + 100 * T_NS, timeout=120)
+            assert last_input() == t_last                                        # none after the kill
             after = [s for s in states if stamp_to_ns(s.header.stamp) > bound]
             assert len(after) > 20 and all(s.holding and s.phase == 255 for s in after), \
                 [(s.holding, s.hold_reason) for s in after[:3]]
