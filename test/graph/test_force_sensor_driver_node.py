@@ -323,7 +323,9 @@ def test_sim_time_gauges_are_repeatable_and_use_the_wrench_of_their_stamp(graph,
     assert min(len(a), len(b)) >= 0.98 * (last_seq + 1)          # best-effort topic: nearly all received
     common = sorted(set(a) & set(b))
     differ = [s for s in common if a[s] != b[s]]
-    assert not differ, (len(differ), [(x, a[x], b[x]) for x in differ[:2]], diags)          # bit-identical runs
+    da, db = (diags.get(ns + "/force_sensor_driver", {}) for ns in runs)
+    assert not differ, (len(differ), [(x, a[x], b[x]) for x in differ[:2]],       # bit-identical runs
+                        {k: (da.get(k), db.get(k)) for k in sorted(set(da) | set(db)) if da.get(k) != db.get(k)})
     assert all(a[s][:2] == expected[s] for s in a)              # right stamp, right wrench, exact counts
     previous = expected_sim_gauges(SIM_PERIOD_NS, t_end, held_offset=-1)
     assert sum(previous[s][1] != expected[s][1] for s in expected) > 0.9 * len(expected)  # would be detected
