@@ -41,6 +41,11 @@ GAP = 0.005
 CONTROLLER_PARAMS = {"use_sim_time": True, "mode": "lockstep", "rate": 200.0, "coefficients_rate": 100.0,
                      "lockstep_wait": 10.0, "scheduled_commands": True}
 """opspace_controller's parameters in the demo (a replay of its bag into a fresh controller uses the same)."""
+COMMAND_LEAD_S = 0.5
+"""A command is published this much plant time before its stamp [s]: the controller schedules it and
+applies it exactly at the stamp.  One that arrives after the controller passed its stamp is applied on
+arrival -- when depends on the machine's speed (a 20 ms lead was too short on a quiet machine: two runs
+differed from the first pose command on)."""
 PAPER = {"force_rise_s": 0.02, "steady_error": 0.12}
 """Khatib 1987 sec. IX: force rise < 0.02 s, steady error < 12 % (COSMOS on the PUMA 560)."""
 
@@ -135,7 +140,7 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
                     m = st[min(st)].pose
                     start_pose = (np.array([m.position.x, m.position.y, m.position.z]),
                                   (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w))
-                while sent < len(steps) and steps[sent].t <= t_now + 0.02:
+                while sent < len(steps) and steps[sent].t <= t_now + COMMAND_LEAD_S:
                     s = steps[sent]
                     # every command is stamped with the plant time it takes effect at (scheduled_commands):
                     # the run is deterministic and its bag replays into a fresh controller identically
