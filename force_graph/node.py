@@ -543,6 +543,10 @@ class Node:
                     sub.waitset = True
                     self._attach_reader(sub, pending=True)
 
+    def prefer_executor_for(self, realtime: bool) -> None:
+        """``paced`` for a realtime loop on the wall clock, else the listener (see ``prefer_executor``)."""
+        self.prefer_executor("paced" if realtime and not self.clock.sim else "listener")
+
     def _attach_reader(self, sub: Subscription, pending: bool) -> None:
         c = _c()
         rc = c.create_readcondition(sub.reader._ref, _ANY)

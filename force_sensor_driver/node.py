@@ -36,7 +36,7 @@ class ForceSensorDriver(Node):
     def __init__(self, args=None):
         super().__init__("force_sensor_driver", args=args)
         p = self.declare_parameters(SCHEMA)
-        self.prefer_executor("listener" if self.clock.sim else "paced")
+        self.prefer_executor_for(True)
         self.wrist = WristFrames(puma560(with_motor_inertia=False), tip_offset=p.tool_tip_offset)
         self.acq, self.stage, cfg = build(p, self.clock.sim, self.diagnostics, self.wrist.gravity,
                                           int(1e9 * SIM_DEFER_TIMEOUT))

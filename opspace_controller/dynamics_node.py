@@ -49,7 +49,7 @@ class DynamicsCoefficientsNode(Node):
         super().__init__("dynamics_coefficients", args=args)
         p = self.declare_parameters(SCHEMA)
         self.p = p
-        self.prefer_executor("paced" if p.mode == "realtime" and not self.clock.sim else "listener")
+        self.prefer_executor_for(p.mode == "realtime")
         self.law = make_dynamics(p.robot, p.control_frame, p.task_axes, p.singularity_threshold, p.tool, p.armature)
         self.names = self.law.joint_names
         self._index = {x: i for i, x in enumerate(self.names)}

@@ -46,7 +46,7 @@ class OpspaceControllerNode(CommandInputs, Node):
     def __init__(self, args=None):
         super().__init__("opspace_controller", args=args)
         p = self.p = self.declare_parameters(SCHEMA)
-        self.prefer_executor("paced" if p.mode == "realtime" and not self.clock.sim else "listener")
+        self.prefer_executor_for(p.mode == "realtime")
         dyn = make_dynamics(p.robot, p.control_frame, p.task_axes, p.singularity_threshold,
                             tip_offset=p.tool_tip_offset)
         self.names, self.n, self.m = dyn.joint_names, dyn.n, dyn.m

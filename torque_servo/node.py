@@ -44,7 +44,7 @@ class TorqueServoNode(Node):
         super().__init__("torque_servo", args=args)
         p = self.declare_parameters(SCHEMA)
         self.mode, rate, self.cmd_wait = p.mode, p.rate, p.lockstep_command_wait
-        self.prefer_executor("paced" if p.mode == "realtime" and not self.clock.sim else "listener")
+        self.prefer_executor_for(p.mode == "realtime")
         self.joints, self._sensor_order, self._state_order = (       # commands: rejected_*, sensors, states
             JointOrder(p.joints, self.diagnostics, key) for key in ("rejected", "rejected_sensor", "rejected_states"))
         b = build(p, watchdog_log(self.get_logger(), self.diagnostics, p.ramp_time))   # law, g_s, N, watchdog
