@@ -28,11 +28,13 @@ import numpy as np
 
 from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
+from force_graph.diagnostics import LoopReport
 from force_graph.node import Node, main_wrapper
 from opspace_controller.coeff_msg import make_dynamics
 from opspace_controller.commands import CommandInputs
 from opspace_controller.inputs import by_name
 from opspace_controller.lockstep import Grid, WrenchBuffer
+from opspace_controller.lockstep_node import LockstepServo
 from opspace_controller.schema import SCHEMA, gains, servo_config
 from opspace_controller.state_msg import fill_state
 from opspace_controller.servo import PHASE_FAULT, PHASE_FORCE, PHASE_IMPACT, OpspaceServo, VelocityEstimator
@@ -40,7 +42,7 @@ from opspace_controller.task import TaskSelection
 
 
 
-class OpspaceControllerNode(CommandInputs, Node):
+class OpspaceControllerNode(CommandInputs, LockstepServo, Node):
     """Operational-space motion / force servo (Khatib 1987), commanding torque_servo."""
 
     def __init__(self, args=None):
@@ -58,6 +60,7 @@ class OpspaceControllerNode(CommandInputs, Node):
         self.grid, self.cgrid = Grid(int(round(1e9 / p.rate))), Grid(int(round(1e9 / p.coefficients_rate)))
         self.wrenches, self.coeffs = WrenchBuffer(), {}
         self._pending, self._latest, self._tau, self._schedule = deque(), None, None, []
+        self.loop_report, self._src = LoopReport(), None   # _src: DDS source time of the latest state [ns]
         self._force_task, self._strategy, self._switch = bool(p.force_axes), 0, (0.0, 0.0)
         self._force_until = -1                       # [ns] a force task blending out still uses the wrench
         if p.strategy:
@@ -82,7 +85,7 @@ class OpspaceControllerNode(CommandInputs, Node):
             self.diagnostics.count(k, 0)
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
-        self.create_timer(1.0 / p.rate if p.mode == "realtime" else 0.005, self._tick)
+        self.loop = self.create_timer(1.0 / p.rate if p.mode == "realtime" else 0.005, self._tick)
         self.add_on_set_parameters_callback(self._on_set)
 
     def _on_states(self, msg) -> None:
@@ -92,6 +95,7 @@ class OpspaceControllerNode(CommandInputs, Node):
         s = stamp_to_ns(msg.header.stamp)
         qd = self.vel(s * 1e-9, q)                                   # Volpe & Khosla eq. (27)
         self._latest = (s, q, qd)
+        self._src = int(msg.sample_info.source_timestamp)
         if self.p.mode == "lockstep":
             due = self.grid.due(s)
             self.cgrid.due(s)                                        # the coefficient grid point of t_k
@@ -104,31 +108,10 @@ class OpspaceControllerNode(CommandInputs, Node):
         if self._latest is not None and (self._tau is None or self._latest[0] != self._tau[0]):
             s, q, qd = self._latest
             self._step(s, q, qd, self._latest_coeffs(), self.wrenches.latest())
+            self.loop_report.latency(self._src)              # joint state sent -> command out
 
     def _latest_coeffs(self):
         return (max(self.coeffs), self.coeffs[max(self.coeffs)]) if self.coeffs else None
-
-    def _answer(self, poll: bool = False) -> None:
-        """Lockstep: answer pending samples in order, each once its inputs are in (or too late)."""
-        D = int(round(self.p.lockstep_wrench_delay * 1e9))
-        while self._pending:
-            s, q, qd, due, cstamp, arrived = self._pending[0]
-            if due:
-                self._run_schedule(s)                                   # a task spec due at s decides need_w
-                need_c = self.sub_c.publisher_count > 0 and cstamp not in self.coeffs
-                w_on = s >= self._wrench_from                           # before: no wrench used (tare)
-                need_w = ((self._force_task or s <= self._force_until) and w_on and self.sub_w.publisher_count > 0
-                          and not self.wrenches.ready(s, D))
-                if need_c or need_w:
-                    if not (poll and time.monotonic() - arrived > self.p.lockstep_wait):
-                        return
-                    self.diagnostics.count("lockstep_wait_timeouts")
-                    self.get_logger().warn(f"t={s * 1e-9:.4f} s: inputs missing, using the latest", throttle_s=1.0)
-                c = (cstamp, self.coeffs[cstamp]) if cstamp in self.coeffs else self._latest_coeffs()
-                self._step(s, q, qd, c, (self.wrenches.pick(s, D) or self.wrenches.latest()) if w_on else None)
-            elif self._tau is not None:
-                self._publish_cmd(s, self._tau[1], self._tau[2])
-            self._pending.popleft()
 
     def _run_schedule(self, s: int) -> None:
         """Apply the scheduled commands stamped <= s [ns], each at its stamp."""
@@ -167,6 +150,7 @@ class OpspaceControllerNode(CommandInputs, Node):
 
     def _report(self) -> None:
         d = self.diagnostics
+        self.loop_report.report(d, d.counters["servo_steps"], self.loop if self.p.mode == "realtime" else None)
         d.set("mode", self.p.mode)
         d.set("phase", self.servo.phase)
         d.set("contact_ceiling_trips", self.servo.ceiling_trips)

@@ -43,3 +43,11 @@ def catch_up(elapsed_s: float, period_s: float, k: int, max_catchup: int) -> tup
     late = max(lag - 1, 0)
     dropped = max(lag - max_catchup, 0)
     return lag - dropped, late, dropped
+
+
+def command_fresh(latest: tuple[int, object] | None, t_ref_ns: int, timeout_ns: int) -> bool:
+    """Realtime amplifier watchdog: the latest command ``(stamp [ns], volts)`` drives the amplifier
+    when stamped within ``timeout_ns`` of ``t_ref_ns``, the newest state the plant published before
+    this tick (the newest a controller can have answered).  Judged once per tick, so every period
+    of a catch-up burst holds that command (ZOH) instead of timing out inside the burst."""
+    return latest is not None and abs(t_ref_ns - latest[0]) <= timeout_ns

@@ -5,9 +5,10 @@ sim/wrench, sim/contact (sim_plant.outputs), /clock (lockstep), /diagnostics.
 lockstep: publish the state at t_k = k T (sim time from 0), then /clock; step once the ActuatorCommand
 stamped t_k arrives (``lockstep_timeout`` -> 0 V, counted); stepping starts once a controller is
 matched.  realtime: a timer steps every period; t_k is on the system clock, so a command stamped by
-any node (or by hand, ``header: auto``) is judged by its age on that clock (older than
-``command_timeout`` -> 0 V, the amplifier's watchdog).  Invalid or foreign commands -> 0 V, counted;
-|U| beyond the rated input saturates (counted); joint stops at the robot data's ranges.
+any node (or by hand, ``header: auto``) is judged by its age on that clock against the newest
+state published (older than ``command_timeout`` -> 0 V, the amplifier's watchdog).  Invalid or
+foreign commands -> 0 V, counted; |U| beyond the rated input saturates (counted); joint stops at
+the robot data's ranges.
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, load_schema
 from force_graph.services import add_set_bool, add_trigger
 from force_graph.startup import announce
-from sim_plant.build import build_plant, catch_up
+from sim_plant.build import build_plant, catch_up, command_fresh
 from sim_plant.outputs import COUNTERS, clock_msg, report, state_messages, state_publishers
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=[
@@ -99,7 +100,9 @@ class SimPlantNode(Node):
             self._advance(self._zero)
 
     def _tick(self) -> None:
-        """Realtime: catch plant time up to wall time, stepping with the latest fresh command."""
+        """Realtime: catch plant time up to wall time, stepping with the latest fresh command
+        (``command_fresh``: judged against the newest state published before this tick)."""
+        fresh = command_fresh(self._latest, self.epoch_ns + self.k * self.period_ns, self.cmd_timeout_ns)
         lag, late, dropped = catch_up(time.monotonic() - self._anchor, self.period, self.k, MAX_CATCHUP)
         self.diagnostics.count("overruns", late)                   # periods stepped late
         if dropped:                                                # too far behind: plant time slips
@@ -107,8 +110,6 @@ class SimPlantNode(Node):
             self._anchor += dropped * self.period
             self.epoch_ns += dropped * self.period_ns
         for _ in range(lag):
-            t = self.epoch_ns + self.k * self.period_ns
-            fresh = self._latest is not None and abs(t - self._latest[0]) <= self.cmd_timeout_ns
             self.diagnostics.count("stale_command_periods", 0 if fresh else 1)
             self._advance(self._latest[1] if fresh else self._zero)
 

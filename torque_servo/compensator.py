@@ -18,6 +18,7 @@ Output: saturated command [V]. State: the last n inputs, saturated and unsaturat
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,21 +119,22 @@ class DiscreteCompensator:
 
     def step(self, reference_v: float, measured_v: float, u_min: float = -np.inf, u_max: float = np.inf) -> float:
         """Advance one sample with reference and measurement [V]; return sat(v) in [u_min, u_max] [V]."""
-        if not (np.isfinite(reference_v) and np.isfinite(measured_v)):
+        if not (math.isfinite(reference_v) and math.isfinite(measured_v)):
             raise ValueError(
                 f"compensator {self.coeffs.name!r}: input not finite (r={reference_v!r}, y={measured_v!r})")
         if u_min > u_max:
             raise ValueError(f"compensator {self.coeffs.name!r}: u_min {u_min} > u_max {u_max}")
-        self._r = np.roll(self._r, 1)
-        self._r[0] = reference_v
-        self._y = np.roll(self._y, 1)
-        self._y[0] = measured_v
-        v = float(self._t @ self._r - self._s @ self._y + self._fb @ self._u - self._ao @ self._v)
+        r, y = self._r, self._y
+        r[1:] = r[:-1]                  # shift the histories in place (newest first)
+        r[0] = reference_v
+        y[1:] = y[:-1]
+        y[0] = measured_v
+        v = float(self._t @ r - self._s @ y + self._fb @ self._u - self._ao @ self._v)
         u_s = min(max(v, u_min), u_max)
         self.saturated = u_s != v
         if self._n:
-            self._u = np.roll(self._u, 1)
+            self._u[1:] = self._u[:-1]
             self._u[0] = u_s
-            self._v = np.roll(self._v, 1)
+            self._v[1:] = self._v[:-1]
             self._v[0] = v
         return u_s

@@ -372,8 +372,9 @@ class PerJointServoLaw:
             for j, law in enumerate(self.laws):
                 law.preload(tau_d[j:j + 1], tau_m[j:j + 1])
         self._started = True
-        return np.array([law(tau_d[j:j + 1], tau_m[j:j + 1], cons[j:j + 1],
-                             None if w is None else w[j:j + 1])[0] for j, law in enumerate(self.laws)])
+        cons = cons.astype(bool)
+        return np.array([law.step_validated(tau_d[j:j + 1], tau_m[j:j + 1], cons[j:j + 1],
+                                            None if w is None else w[j:j + 1])[0] for j, law in enumerate(self.laws)])
 
 
 def arm_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True) -> PerJointServoLaw:
@@ -388,12 +389,6 @@ PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
 """Joint names of the six-joint PUMA 560 in amplifier order."""
 
 
-def puma560_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True) -> PerJointServoLaw:
-    """The PUMA servo law (one TorqueServoLaw per joint behind the same call), 500 Hz or 1 kHz:
-    each joint's compensators designed from its own drive data and the link inertia diag M(q_home)."""
-    return PerJointServoLaw(arm_configs(rate_hz, delay_s, friction))
-
-
 def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction: bool, n_joints: int):
     """(law, g_s [V/N m] per joint, gear ratio N per joint) for the node's parameters.
 
@@ -401,7 +396,7 @@ def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction:
     joint gets the joint-3 (Table II) design, ``preset`` 'eq23_printed' (eq 23 as printed) or
     'redesigned'."""
     if robot == "puma560":
-        law = puma560_law(rate_hz, delay_s, friction)
+        law = arm_law(rate_hz, delay_s, friction)
         params = [c.params for c in law.configs]
     else:
         cfg = paper_config(delay_s) if preset == "eq23_printed" else redesigned_config(rate_hz, delay_s)

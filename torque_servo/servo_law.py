@@ -170,15 +170,20 @@ class TorqueServoLaw:
             if cons.shape != (n,):
                 raise ValueError(f"constrained: expected {n} flags, got shape {cons.shape}")
             cons = cons.astype(bool)
-        cfg = self.config
+        w = None if motor_velocity is None else validate_vector(motor_velocity, n, "motor_velocity")
+        return self.step_validated(tau_d, tau_m, cons, w)
+
+    def step_validated(self, tau_d: np.ndarray, tau_m: np.ndarray, cons: np.ndarray, w) -> np.ndarray:
+        """``__call__`` on inputs already checked: float arrays (n,) [N.m], bool flags (n,), motor
+        speeds (n,) [rad/s] or None."""
+        n, cfg = self.n, self.config
         # an absurd command (1e30 N m) saturates like any command beyond full voltage, instead of
         # cancelling to 0 V in floating point: clip at the static torque of u_max [N m]
         tau_d = np.clip(tau_d, -self._tau_limit, self._tau_limit)
         extra = cfg.feedforward_gain * self._ff * tau_d
         if cfg.friction_comp_nm > 0:
             direction = np.tanh((tau_d - tau_m) / cfg.friction_comp_band)  # breakaway toward the error
-            if motor_velocity is not None:
-                w = validate_vector(motor_velocity, n, "motor_velocity")
+            if w is not None:
                 blend = np.clip(np.abs(w) / cfg.friction_comp_velocity_band, 0.0, 1.0)
                 direction = blend * np.sign(w) + (1.0 - blend) * direction  # moving: kinetic friction
             extra = extra + cfg.friction_comp_nm * self._v_per_nm * direction
@@ -192,7 +197,7 @@ class TorqueServoLaw:
                 self._active[j] = cons[j]
             lo, hi = -cfg.u_max - extra[j], cfg.u_max - extra[j]
             v = comp.step(r_v[j], y_v[j], min(lo, hi), max(lo, hi))
-            u[j] = float(np.clip(v + extra[j], -cfg.u_max, cfg.u_max))
+            u[j] = min(max(float(v + extra[j]), -cfg.u_max), cfg.u_max)
             self.saturated[j] = comp.saturated or abs(v + extra[j]) > cfg.u_max
         self._last_u = u
         self._primed = True

@@ -18,6 +18,9 @@ torque_servo:
     robot: puma560
     rate: 500.0
     joints: [joint1, joint2, joint3, joint4, joint5, joint6]
+    # its commands come at the opspace rate (200 Hz): the watchdog allows 3 of those periods (15 ms),
+    # not 3 of its own (6 ms, 1 ms of jitter on a 5 ms command period)
+    command_timeout: 7.5
     # arm_token: "<token>"   # starts the servo disarmed (0 V); `fgraph up` then arms it with this token
 dynamics_coefficients:
   ros__parameters:
