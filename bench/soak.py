@@ -126,7 +126,7 @@ def soak(seconds: float, kind: str, out: Path, domain: int, settle: float = 3.0,
         "plant_dropped_periods": delta("/sim_plant", "dropped_periods"),
         "plant_real_time_factor": float(last.get("/sim_plant", {}).get("real_time_factor", "nan")),
         "servo_missed_samples": delta("/torque_servo", "missed_samples"),
-        "servo_reused_samples": delta("/torque_servo", "reused_samples"),
+        "servo_idle_ticks": delta("/torque_servo", "idle_ticks"),
         "servo_watchdog_trips": delta("/torque_servo", "watchdog_trips"),
         "servo_timer_overruns": _int(last.get("/torque_servo", {}), "overruns"),
         "latency_p50_s": float(np.percentile(window_ages, 50)) if window_ages.size else float("nan"),
@@ -147,7 +147,7 @@ def format_report(r: dict) -> str:
              "(shared machine: figures under load)",
              "| figure | value |", "|---|---|"]
     for key in ("plant_steps", "stale_command_periods", "deadline_miss_rate", "plant_dropped_periods",
-                "plant_real_time_factor", "servo_missed_samples", "servo_reused_samples", "servo_watchdog_trips",
+                "plant_real_time_factor", "servo_missed_samples", "servo_idle_ticks", "servo_watchdog_trips",
                 "servo_timer_overruns", "latency_p50_s", "latency_p99_s", "latency_max_s", "commands_seen"):
         v = r[key]
         lines.append(f"| {key} | {v:.4g} |" if isinstance(v, float) else f"| {key} | {v} |")

@@ -107,7 +107,7 @@ def main() -> int:
         rows.append(f"{trigger:>7} {rate:6.0f} {float(s.get('rate_achieved_hz', 'nan')):9.1f} {ms('jitter_p50_s')} "
                     f"{ms('jitter_p99_s')} {s.get('overruns', '?'):>8} {ms('latency_p50_s')} {ms('latency_p99_s')} "
                     f"{r['e2e_p50_s'] * 1e3:8.3f} {r['e2e_p99_s'] * 1e3:8.3f} {r['answered']:8.1%} "
-                    f"{s.get('missed_samples', '?'):>6} {s.get('reused_samples', '?'):>6} "
+                    f"{s.get('missed_samples', '?'):>6} {s.get('idle_ticks', '?'):>6} "
                     f"{float(p.get('real_time_factor', 'nan')):9.3f} {p.get('stale_command_periods', '?'):>6} "
                     f"{r['trips_per_s']:7.2f}")
         bar.update()

@@ -2,8 +2,9 @@
 
 In: joint_torque_command (gamma_d [N m], one writer), joint_torque_sensors/raw (V_s [V], gamma = V_s/g_s,
 eq 18), joint_states (motor speed for friction comp).  Out: actuator_command (U [V], eq 17, stamped with
-the sensor sample it answers).  realtime: a timer runs the law on the latest sample; lockstep: one
-command per sensor sample t_k once its joint state and a command stamped >= t_k are in.  Watchdog
+the sensor sample it answers).  realtime: a timer runs the law once per sample that came since its
+last tick, in order (``SampleQueue``: no sample used twice), and publishes the newest answer; lockstep:
+one command per sensor sample t_k once its joint state and a command stamped >= t_k are in.  Watchdog
 (times in plant time, lockstep, or the node's clock): a command older than command_timeout periods
 -> robot puma560 (stale_command_action auto / gravity_hold): blend over ramp_time from the last good
 command to the safe hold g(q) - D q_dot (robot data + tool, D = hold_damping) and hold it until a
@@ -25,7 +26,7 @@ from force_graph.authority import CommandAuthority
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.diagnostics import LoopReport
 from force_graph.joints import JointOrder
-from force_graph.lockstep import ByStamp, LatestSample, LockstepAnswers
+from force_graph.lockstep import ByStamp, LockstepAnswers, SampleQueue
 from force_graph.node import Node, main_wrapper
 from force_graph.params import load_schema
 from force_graph.services import add_arm_with_token, add_set_bool
@@ -52,8 +53,8 @@ class TorqueServoNode(Node):
         self.limits = CommandLimiter(p.torque_limit, p.torque_rate_limit, b.n)      # counted below
         self.tau_d, self.cons, self._js, self._cmd_seen = np.zeros(b.n), np.zeros(b.n, dtype=bool), None, -1
         self.js_in = JointStates(self._state_order, self.gear, b.hold is not None)  # (N q_dot, q, q_dot)
-        self.latest, self._vel, self._sensor_stamps = LatestSample(self.diagnostics), ByStamp(), ByStamp()
-        self.future_ns, self.seq, self.loop_report = b.future_ns, 0, LoopReport()
+        self.samples, self._vel, self._sensor_stamps = SampleQueue(self.diagnostics), ByStamp(), ByStamp()
+        self.future_ns, self.seq, self.loop_report, self._last = b.future_ns, 0, LoopReport(), None
         self.lockstep = LockstepAnswers(self._answer, self.cmd_wait, self.diagnostics, self.get_logger().warn)
         cmd_sub = self.create_subscription("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
                                            self._on_command, qos.DEFAULT)
@@ -112,7 +113,7 @@ class TorqueServoNode(Node):
             self.lockstep.add(stamp, (volts / self.g_s, src))
             self.lockstep.poll()
         else:
-            self.latest.put((stamp, volts / self.g_s, src))
+            self.samples.put((stamp, volts / self.g_s, src))
             self.wd.sensor_received(self.now())
 
     def _on_states(self, msg) -> None:
@@ -140,11 +141,15 @@ class TorqueServoNode(Node):
         if self.mode == "lockstep":
             self.lockstep.poll(timeouts=True)
             return
-        sample, fresh = self.latest.take()
-        if sample is not None:                              # else nothing to stamp an answer with yet
-            stamp, tau_m, src = sample
-            u = self.servo(self.now(), self.tau_d, self.cons, tau_m, self._js)
-            self._publish(stamp, u, src if fresh else None)
+        new, now = self.samples.take_all(), self.now()
+        for stamp, tau_m, src in new:                      # the law once per sample, in order
+            u = self.servo(now, self.tau_d, self.cons, tau_m, self._js)
+            self._last = (stamp, tau_m, now)
+        if new:
+            self._publish(stamp, u, src)                   # the plant applies the newest answer
+        elif self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
+            stamp, tau_m, _ = self._last                   # no sample for sensor_timeout: the watchdog ramps
+            self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), None)
 
     def _publish(self, stamp: int, u: np.ndarray, src: int | None) -> None:
         u = u if self.arming.armed else np.zeros_like(u)      # disarmed: exactly 0 V, law reset
