@@ -7,7 +7,7 @@ PYTHON ?= python3
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: setup demo demo-fig9 test test-fast test-timing lint bench docs report bags clean
+.PHONY: setup demo demo-fig9 test test-fast test-timing test-repeat lint bench docs report bags clean
 
 setup: $(STAMP)
 
@@ -37,6 +37,10 @@ test-fast: setup
 # Wall-clock figures (rates, latencies) on this machine: informative, not in the default run.
 test-timing: setup
 	$(PY) -m pytest -q -m timing
+
+# Issue 19's criterion: the suite 10 times in a row on a clean clone of HEAD beside a busy process (~100 min).
+test-repeat:
+	bash bench/repeat_suite.sh 10
 
 lint: setup
 	$(PY) -m ruff check .
