@@ -3,7 +3,8 @@
 In: actuator_command (U [V], Pfeffer eq 17; one writer).  Out: joint_states, joint_torque_sensors/raw,
 sim/wrench, sim/contact (sim_plant.outputs), /clock (lockstep), /diagnostics.
 lockstep: publish the state at t_k = k T (sim time from 0), then /clock; step once the ActuatorCommand
-stamped t_k arrives (``lockstep_timeout`` -> 0 V, counted); stepping starts once a controller is
+stamped t_k arrives (``lockstep_timeout`` -> 0 V, counted) and applies it from t_(k+d)
+(``lockstep_delay`` d, a transport delay; 0 V before); stepping starts once a controller is
 matched.  realtime: a timer steps every period; t_k is on the system clock, so a command stamped by
 any node (or by hand, ``header: auto``) is judged by its age on that clock against the newest
 state published (older than ``command_timeout`` -> 0 V, the amplifier's watchdog).  Invalid or
@@ -13,6 +14,7 @@ the robot data's ranges.
 from __future__ import annotations
 
 import time
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +47,7 @@ class SimPlantNode(Node):
         self.prefer_executor_for(p.mode == "realtime")
         self.mode, self.period, self.lockstep_timeout = p.mode, p.control_period, p.lockstep_timeout
         self.start_readers = p.lockstep_start_readers
+        self._fifo = deque([None] * p.lockstep_delay) if p.mode == "lockstep" and p.lockstep_delay else None
         self.plant, names, q0, self.u_max = build_plant(p)
         self.joints, self._zero = JointOrder(names, self.diagnostics), np.zeros(len(names))
         self.period_ns = int(round(self.period * 1e9))
@@ -120,6 +123,10 @@ class SimPlantNode(Node):
         self._publish()
 
     def _advance(self, u: np.ndarray) -> None:
+        if self._fifo is not None:                         # lockstep_delay: U of t_(k-d) drives period k
+            self._fifo.append(u)
+            u = self._fifo.popleft()
+            u = self._zero if u is None else u
         t0 = time.perf_counter()
         if not self.paused:
             self._out = self.plant.step_control_period(u, self.period)

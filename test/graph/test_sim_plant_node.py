@@ -304,3 +304,23 @@ def test_contact_force_and_sensor_wrench_at_rest_on_a_plane(graph, domain_id):
     assert np.abs(got_f - force).max() < 0.01, (got_f, force)            # N (twist from noisy torque sensors)
     assert np.abs(got_t - torque).max() < 5e-4, (got_t, torque)          # N m
     assert np.linalg.norm(got_f - weight) > 0.8 * PUSH_N                 # the contact is in the wrench
+
+
+def test_lockstep_delay_applies_each_command_d_periods_later(graph, domain_id):
+    """``lockstep_delay`` d: the command answering t_k drives the amplifier from t_(k+d), 0 V before.
+    Two rigs at rest get the same answers (0 V, then 2 V from t_5): the delayed one's encoder path
+    is the undelayed one's, d periods later, exactly."""
+    d, n = 3, 40
+    plan = lambda k: (["joint3"], [0.0 if k < 5 else 2.0], 0)    # noqa: E731
+    with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        ctl = {"/x": Controller(probe, "/x", plan, n), "/y": Controller(probe, "/y", plan, n)}
+        _start_plant(graph, "/x", robot="rig_free", lockstep_timeout=60.0)
+        _start_plant(graph, "/y", robot="rig_free", lockstep_timeout=60.0, lockstep_delay=d)
+        pump = lambda: all([c.pump() for c in ctl.values()])    # noqa: E731
+        probe.spin(until=pump, timeout=40)
+        graph.check_alive()
+        assert pump(), {k: len(c.states) for k, c in ctl.items()}
+    x, y = ctl["/x"].arrays("position")[:, 0], ctl["/y"].arrays("position")[:, 0]
+    assert x[-1] - x[0] > 1e-4                                    # 2 V turned the free link
+    assert np.array_equal(y[d:], x[: n + 1 - d]), np.flatnonzero(y[d:] != x[: n + 1 - d])
+    assert np.array_equal(y[: 5 + d + 1], np.full(5 + d + 1, y[0]))   # at rest until 2 V arrives at t_(5+d)
