@@ -95,7 +95,8 @@ class OpspaceControllerNode(CommandInputs, LockstepServo, Node):
         s = stamp_to_ns(msg.header.stamp)
         qd = self.vel(s * 1e-9, q)                                   # Volpe & Khosla eq. (27)
         self._latest = (s, q, qd)
-        self._src = int(msg.sample_info.source_timestamp)
+        info = getattr(msg, "sample_info", None)                     # None: handed in, not received
+        self._src = int(info.source_timestamp) if info is not None else None
         if self.p.mode == "lockstep":
             due = self.grid.due(s)
             self.cgrid.due(s)                                        # the coefficient grid point of t_k
