@@ -73,6 +73,8 @@ def graph_parameters(preset: str, config: Path | None, mode: str) -> dict[str, d
         sp["contact.height"] = round(tip_height(np.asarray(sp["q0"], dtype=float)) - CONTACT_GAP, 6)
     sr = 1.0 / float(sp.get("control_period", 0.002))
     params["torque_servo"].setdefault("rate", sr)
+    if mode == "realtime":           # the realtime plant applies a command 0..1 period late: design for T/2
+        params["torque_servo"].setdefault("transport_delay", round(0.5 / sr, 9))
     params["opspace_controller"].setdefault("coefficients_rate", params["dynamics_coefficients"].get("rate", 100.0))
     return params
 

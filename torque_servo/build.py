@@ -38,7 +38,7 @@ def build(p, on_transition) -> SimpleNamespace:
     the watchdog (sensor and joint-state timeouts 0: 10 periods and at least 10 ms), the safe hold
     (``safe_hold.GravityHold``, PUMA) and the guarded servo."""
     law, g_s, gear = build_law(p.robot, p.preset, p.rate, p.computation_delay, p.friction_compensation,
-                               len(p.joints))
+                               len(p.joints), p.transport_delay)
     stale_s, hold_on = max(10.0 / p.rate, 0.01), safe_hold_on(p)
     wd = TorqueWatchdog(WatchdogConfig(1.0 / p.rate, p.command_timeout, p.sensor_timeout or stale_s, p.ramp_time,
                                        safe_hold=hold_on, state_timeout_s=p.joint_state_timeout or stale_s))

@@ -389,17 +389,28 @@ PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
 """Joint names of the six-joint PUMA 560 in amplifier order."""
 
 
-def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction: bool, n_joints: int):
+def arm_law_for_transport(rate_hz: float, delay_s: float, transport_s: float,
+                          friction: bool = True) -> PerJointServoLaw:
+    """The PUMA servo law designed for the delay ``delay_s + transport_s`` [s] that applies only
+    ``delay_s`` itself: ``transport_s`` is the delay the graph adds between sample and actuation."""
+    return PerJointServoLaw(tuple(replace(c, computation_delay_s=delay_s)
+                                  for c in arm_configs(rate_hz, delay_s + transport_s, friction)))
+
+
+def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction: bool, n_joints: int,
+              transport_s: float = 0.0):
     """(law, g_s [V/N m] per joint, gear ratio N per joint) for the node's parameters.
 
     robot 'puma560': per-joint designs from the robot data (``torque_servo.full_arm``); 'rig': every
     joint gets the joint-3 (Table II) design, ``preset`` 'eq23_printed' (eq 23 as printed) or
-    'redesigned'."""
+    'redesigned'.  The redesigns are for ``delay_s + transport_s`` [s], applying ``delay_s`` only
+    (``arm_law_for_transport``); eq 23 as printed has its own design."""
     if robot == "puma560":
-        law = arm_law(rate_hz, delay_s, friction)
+        law = arm_law_for_transport(rate_hz, delay_s, transport_s, friction)
         params = [c.params for c in law.configs]
     else:
-        cfg = paper_config(delay_s) if preset == "eq23_printed" else redesigned_config(rate_hz, delay_s)
+        cfg = (paper_config(delay_s) if preset == "eq23_printed" else
+               replace(redesigned_config(rate_hz, delay_s + transport_s), computation_delay_s=delay_s))
         law = TorqueServoLaw(cfg if friction else replace(cfg, friction_comp_nm=0.0), n_joints)
         params = [cfg.params] * n_joints
     return law, np.array([x.g_s for x in params]), np.array([x.N for x in params])

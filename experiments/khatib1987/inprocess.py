@@ -8,6 +8,7 @@ periods, the coefficients every ``coeff_every``; the force measurement is the pl
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,6 +35,7 @@ class Run:
     t_plant: np.ndarray = None        # every plant sample [s]
     contact_plant: np.ndarray = None  # ground-truth contact at every plant sample
     f_true_plant: np.ndarray = None   # ground-truth normal force at every plant sample [N]
+    tau: np.ndarray = None            # joint torque commanded by the opspace servo, per servo step [N m]
     info: dict = field(default_factory=dict)
 
 
@@ -53,12 +55,16 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         gap: float = 0.005, stiffness: float = 1e4, rigid: bool = False, cfg: ServoConfig | None = None,
         gains: TaskGains | None = None, force_delay: int = 2, v0: float = 0.0, goal_of_t=None,
         z_force: bool = True, q0=None, armature: bool = False, contact: bool = True, period: float = PERIOD,
-        friction_compensation: bool = True, progress_desc: str | None = None) -> Run:
+        friction_compensation: bool = True, progress_desc: str | None = None, transport_periods: int = 0,
+        transport_design_s: float = 0.0) -> Run:
     """force_of_t(t) -> desired f_z [N] (base, the tool's push; negative = down); goal_of_t(t) -> goal position
     or None.  v0: initial downward tool speed [m/s] (impact tests); period: plant / torque-servo period [s];
-    progress_desc: show a bar over plant time on stderr under this name (None: none)."""
+    progress_desc: show a bar over plant time on stderr under this name (None: none).
+    transport_periods: U reaches the amplifiers this many periods late (0 V before; the realtime graph's
+    delay); transport_design_s: the torque servo is designed for that much extra delay [s]
+    (torque_servo ``transport_delay``)."""
     PERIOD = period
-    from torque_servo.full_arm import arm_law
+    from torque_servo.full_arm import PAPER_DELAY, arm_law_for_transport
 
     q0 = PUMA560_QN.copy() if q0 is None else np.asarray(q0, dtype=float)
     dyn = make_dynamics("puma560", "tool0", [0, 1, 2, 3, 4, 5], 0.02, armature=armature)
@@ -70,14 +76,16 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         J = dyn.jacobian(q0)
         v_init = np.linalg.solve(J, np.array([0, 0, -v0, 0, 0, 0]))
     out = plant.reset(q0, v_init)
-    law = arm_law(1.0 / PERIOD, friction=friction_compensation) if inner_loop else None
+    law = arm_law_for_transport(1.0 / PERIOD, PAPER_DELAY, transport_design_s, friction_compensation) \
+        if inner_loop else None
+    fifo = deque([np.zeros(6)] * transport_periods)
     kmga_n = np.array([d.gear_ratio * d.torque_constant * d.amp_gain for d in plant.drives])
     u_max = np.array([d.amp_limit for d in plant.drives])
     sgrid, cgrid = Grid(int(round(1e9 / servo_rate))), Grid(int(round(1e9 / coeff_rate)))   # as the lockstep graph
     vel = VelocityEstimator(3)
     n = int(round(duration / PERIOD))
     fz_hist = [0.0] * (force_delay + 1)
-    rec = {k: [] for k in ("t", "fm", "fc", "ft", "c", "ph", "x")}
+    rec = {k: [] for k in ("t", "fm", "fc", "ft", "c", "ph", "x", "tau")}
     coeffs, c_t, tau, w_prev, th_prev, f_set = None, 0.0, plant.gravity_torque(q0), np.zeros(6), out.motor_angle, None
     plant_rec = []
     bar = progress.Bar(n * PERIOD, progress_desc, "s plant time", precision=2) if progress_desc else None
@@ -106,7 +114,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
             o = servo.step(t, q, qd, coeffs, t - c_t, f_meas, force_delay * PERIOD)
             tau = o.tau
             for key, v in (("t", t), ("fm", f_meas[2]), ("fc", servo.force_reference[2]), ("ph", o.phase),
-                           ("x", o.x.copy())):
+                           ("x", o.x.copy()), ("tau", np.array(o.tau))):
                 rec[key].append(v)
             rec["ft"].append(out.normal_force)
             rec["c"].append(bool(out.in_contact))
@@ -114,6 +122,9 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
             u = law(tau, out.torque_measured, None, motor_velocity=w_prev)
         else:
             u = np.clip(tau / kmga_n, -u_max, u_max)
+        if transport_periods:
+            fifo.append(u)
+            u = fifo.popleft()
         out = plant.step_control_period(u, PERIOD)
         plant_rec.append(((k + 1) * PERIOD, bool(out.in_contact), float(out.normal_force)))
         w_prev, th_prev = (out.motor_angle - th_prev) / PERIOD, out.motor_angle
@@ -122,4 +133,5 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         bar.close()
     a = {k: np.array(v) for k, v in rec.items()}
     pr = np.array(plant_rec)
-    return Run(a["t"], a["fm"], a["fc"], a["ft"], a["c"], a["ph"], a["x"], pr[:, 0], pr[:, 1] > 0.5, pr[:, 2])
+    return Run(a["t"], a["fm"], a["fc"], a["ft"], a["c"], a["ph"], a["x"], pr[:, 0], pr[:, 1] > 0.5, pr[:, 2],
+               tau=a["tau"])

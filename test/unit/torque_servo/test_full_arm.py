@@ -84,3 +84,17 @@ def test_node_selects_per_joint_compensators_for_the_puma(domain_id):
         node.destroy()
     with pytest.raises(ValueError):
         TorqueServoNode(["--ros-args", "-p", "robot:=puma560", "-p", "joints:=[joint1,joint2]"])
+
+
+def test_transport_delay_is_designed_for_and_not_applied():
+    """build_law's transport_s: the compensators are those of a design for delay + transport, the law
+    applies the computation delay only (arm_law for the sum would add a whole-period FIFO)."""
+    from torque_servo.full_arm import arm_configs, arm_law, build_law
+    plain, _, _ = build_law("puma560", "redesigned", 500.0, 0.0004, True, 6)
+    assert [c.free for c in plain.configs] == [c.free for c in arm_law(500.0, 0.0004).configs]
+    law, _, _ = build_law("puma560", "redesigned", 500.0, 0.0004, True, 6, transport_s=0.002)
+    assert [c.free for c in law.configs] == [c.free for c in arm_configs(500.0, 0.0004 + 0.002)]
+    assert [c.free for c in law.configs] != [c.free for c in plain.configs]
+    assert law.delay_periods == 0 and arm_law(500.0, 0.0024).delay_periods == 1
+    rig, _, _ = build_law("rig", "redesigned", 500.0, 0.0004, True, 1, transport_s=0.002)
+    assert rig.delay_periods == 0 and rig.config.computation_delay_s == 0.0004
