@@ -58,6 +58,9 @@ bench: setup
 	$(PY) bench/opspace_step.py
 	$(PY) bench/graph_rates.py --seconds 10
 	$(PY) bench/wakeup_cost.py --seconds 5
+	$(PY) bench/holds_still.py --seconds 10
+	$(PY) bench/holds_still.py --mode lockstep --seconds 12 --delay 1
+	$(PY) bench/wrist_chatter.py
 
 # Committed reference documentation: parameter tables from the nodes' declarations, experiment reports.
 docs: setup
