@@ -75,8 +75,11 @@ def test_kill_opspace_controller_servo_holds_gravity_or_the_arm_falls(graph, dom
         assert _diag_of(diag, "torque_servo").get("watchdog") == "ok", diag
         procs["opspace_controller"].signal(signal.SIGKILL)
         procs["opspace_controller"].popen.wait(10)
+        # the last command the servo got: commands still in flight to a loaded probe at the kill
+        # arrive while the graph runs on (reliable), so take the newest again once it ran past it
+        probe.spin(until=lambda: now() > max(cmds) + 1_000_000_000 + 10 * T_NS, timeout=240)
         t_last = max(cmds)
-        probe.spin(until=lambda: now() > t_last + 1_000_000_000 + 10 * T_NS, timeout=240)
+        probe.spin(until=lambda: now() > t_last + 1_000_000_000 + 10 * T_NS, timeout=60)
         q_last = next(q for s, q in states if s >= t_last)
         window = [(s, q) for s, q in states if t_last <= s <= t_last + 1_000_000_000]
         z0 = frames.tip_pose(q_last)[1][2]
