@@ -47,9 +47,9 @@ class SimPlantNode(Node):
         self.prefer_executor_for(p.mode == "realtime")
         self.mode, self.period, self.lockstep_timeout = p.mode, p.control_period, p.lockstep_timeout
         self.start_readers = p.lockstep_start_readers
-        self._fifo = deque([None] * p.lockstep_delay) if p.mode == "lockstep" and p.lockstep_delay else None
         self.plant, names, q0, self.u_max = build_plant(p)
         self.joints, self._zero = JointOrder(names, self.diagnostics), np.zeros(len(names))
+        self._fifo = deque([self._zero] * p.lockstep_delay) if p.mode == "lockstep" and p.lockstep_delay else None
         self.period_ns = int(round(self.period * 1e9))
         self.cmd_timeout_ns = int(round((p.command_timeout or 3 * self.period) * 1e9))
         # k: periods stepped; epoch_ns: realtime t_0 on the system clock (0 in lockstep)
@@ -112,9 +112,10 @@ class SimPlantNode(Node):
             self.diagnostics.count("dropped_periods", dropped)
             self._anchor += dropped * self.period
             self.epoch_ns += dropped * self.period_ns
+        self.diagnostics.count("stale_command_periods", 0 if fresh else lag)
+        u = self._latest[1] if fresh else self._zero
         for _ in range(lag):
-            self.diagnostics.count("stale_command_periods", 0 if fresh else 1)
-            self._advance(self._latest[1] if fresh else self._zero)
+            self._advance(u)
 
     def _start(self) -> None:
         self._t_wall0 = self._anchor = time.monotonic()
@@ -126,7 +127,6 @@ class SimPlantNode(Node):
         if self._fifo is not None:                         # lockstep_delay: U of t_(k-d) drives period k
             self._fifo.append(u)
             u = self._fifo.popleft()
-            u = self._zero if u is None else u
         t0 = time.perf_counter()
         if not self.paused:
             self._out = self.plant.step_control_period(u, self.period)

@@ -377,9 +377,13 @@ class PerJointServoLaw:
                                             None if w is None else w[j:j + 1])[0] for j, law in enumerate(self.laws)])
 
 
-def arm_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True) -> PerJointServoLaw:
-    """The PUMA servo law at ``rate_hz`` [Hz] (500 or 1000) with the per-joint designs."""
-    return PerJointServoLaw(arm_configs(rate_hz, delay_s, friction))
+def arm_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True,
+            transport_s: float = 0.0) -> PerJointServoLaw:
+    """The PUMA servo law at ``rate_hz`` [Hz] (500 or 1000) with the per-joint designs, designed for
+    the delay ``delay_s + transport_s`` [s] and applying ``delay_s`` only (``transport_s``: the delay
+    the graph adds between sample and actuation)."""
+    configs = arm_configs(rate_hz, delay_s + transport_s, friction)
+    return PerJointServoLaw(tuple(replace(c, computation_delay_s=delay_s) for c in configs) if transport_s else configs)
 
 
 # --------------------------------------------------------------------------- lockstep loop on the arm
@@ -389,14 +393,6 @@ PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
 """Joint names of the six-joint PUMA 560 in amplifier order."""
 
 
-def arm_law_for_transport(rate_hz: float, delay_s: float, transport_s: float,
-                          friction: bool = True) -> PerJointServoLaw:
-    """The PUMA servo law designed for the delay ``delay_s + transport_s`` [s] that applies only
-    ``delay_s`` itself: ``transport_s`` is the delay the graph adds between sample and actuation."""
-    return PerJointServoLaw(tuple(replace(c, computation_delay_s=delay_s)
-                                  for c in arm_configs(rate_hz, delay_s + transport_s, friction)))
-
-
 def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction: bool, n_joints: int,
               transport_s: float = 0.0):
     """(law, g_s [V/N m] per joint, gear ratio N per joint) for the node's parameters.
@@ -404,9 +400,9 @@ def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction:
     robot 'puma560': per-joint designs from the robot data (``torque_servo.full_arm``); 'rig': every
     joint gets the joint-3 (Table II) design, ``preset`` 'eq23_printed' (eq 23 as printed) or
     'redesigned'.  The redesigns are for ``delay_s + transport_s`` [s], applying ``delay_s`` only
-    (``arm_law_for_transport``); eq 23 as printed has its own design."""
+    (``arm_law``); eq 23 as printed has its own design."""
     if robot == "puma560":
-        law = arm_law_for_transport(rate_hz, delay_s, transport_s, friction)
+        law = arm_law(rate_hz, delay_s, friction, transport_s)
         params = [c.params for c in law.configs]
     else:
         cfg = (paper_config(delay_s) if preset == "eq23_printed" else

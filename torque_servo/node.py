@@ -144,8 +144,8 @@ class TorqueServoNode(Node):
         new, now = self.samples.take_all(), self.now()
         for stamp, tau_m, src in new:                      # the law once per sample, in order
             u = self.servo(now, self.tau_d, self.cons, tau_m, self._js)
-            self._last = (stamp, tau_m, now)
         if new:
+            self._last = (stamp, tau_m, now)
             self._publish(stamp, u, src)                   # the plant applies the newest answer
         elif self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
             stamp, tau_m, _ = self._last                   # no sample for sensor_timeout: the watchdog ramps

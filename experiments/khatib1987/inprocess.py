@@ -64,7 +64,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
     delay); transport_design_s: the torque servo is designed for that much extra delay [s]
     (torque_servo ``transport_delay``)."""
     PERIOD = period
-    from torque_servo.full_arm import PAPER_DELAY, arm_law_for_transport
+    from torque_servo.full_arm import PAPER_DELAY, arm_law
 
     q0 = PUMA560_QN.copy() if q0 is None else np.asarray(q0, dtype=float)
     dyn = make_dynamics("puma560", "tool0", [0, 1, 2, 3, 4, 5], 0.02, armature=armature)
@@ -76,8 +76,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         J = dyn.jacobian(q0)
         v_init = np.linalg.solve(J, np.array([0, 0, -v0, 0, 0, 0]))
     out = plant.reset(q0, v_init)
-    law = arm_law_for_transport(1.0 / PERIOD, PAPER_DELAY, transport_design_s, friction_compensation) \
-        if inner_loop else None
+    law = arm_law(1.0 / PERIOD, PAPER_DELAY, friction_compensation, transport_design_s) if inner_loop else None
     fifo = deque([np.zeros(6)] * transport_periods)
     kmga_n = np.array([d.gear_ratio * d.torque_constant * d.amp_gain for d in plant.drives])
     u_max = np.array([d.amp_limit for d in plant.drives])
