@@ -10,11 +10,10 @@ deviation) of the joint torque the opspace servo commands [N m] per shoulder joi
 drift of the tool position [mm] and orientation [deg] from the first state, and per joint the
 share of ActuatorCommand voltages at the amplifier limit (a loop in a saturated limit cycle).
 Then the counters the nodes report (plant zero-volt periods, servo watchdog trips, joint-stop
-hits), the graph's sample -> command latencies, and how many periods late the torque servo's
-answer to each plant state arrived (realtime; receive times at the recorder, a proxy for the
-plant).  A still arm: torque spread well under 1 N m (lockstep: about 0.2), drift of a few mm, no
-joint at the limit.  Never asserts; prints one table and writes it to ``--out`` (default
-``out/bench/holds_still``).  Domain $ROS_DOMAIN_ID, else 100 + pid % 50.
+hits, realtime deadline misses) and the graph's sample -> command latencies.  A still arm:
+torque spread well under 1 N m (lockstep: about 0.2), drift of a few mm, no joint at the limit.
+Never asserts; prints one table and writes it to ``--out`` (default ``out/bench/holds_still``).
+Domain $ROS_DOMAIN_ID, else 100 + pid % 50.
 """
 from __future__ import annotations
 
@@ -46,35 +45,10 @@ def record(seconds: float, mode: str, config: str | None, delay: int, folder: Pa
     subprocess.run(argv, env=env, check=True, stdout=subprocess.DEVNULL)
 
 
-def answer_delays(js_log: dict, cmd_log: dict, period_ns: int) -> tuple[np.ndarray, int]:
-    """How late the torque servo's answer to each plant state reached the recorder, in whole plant
-    periods after the plant stepped on (a proxy for the plant: both are readers on this machine):
-    (histogram of 0, 1, 2, ... periods, states never answered).  ``js_log`` / ``cmd_log``: header stamp
-    -> receive time [ns] of /joint_states and of /actuator_command."""
-    late, unanswered = [], 0
-    for s in sorted(js_log):
-        if s + period_ns not in js_log:
-            continue
-        if s not in cmd_log:
-            unanswered += 1
-            continue
-        d = 0
-        while s + (d + 1) * period_ns in js_log and cmd_log[s] > js_log[s + (d + 1) * period_ns]:
-            d += 1
-        late.append(d)
-    return np.bincount(late) if late else np.zeros(1, dtype=int), unanswered
-
-
 def judge(folder: Path) -> tuple[list[list[str]], dict]:
-    """Rows per second of plant time and the nodes' last diagnostics (answer delays under "delays")."""
-    states, volts, diags, js_log, cmd_log = [], [], {}, {}, {}
-    for topic, log_ns, m in read(folder, ["/opspace/state", "/actuator_command", "/diagnostics", "/joint_states"]):
-        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec if topic != "/diagnostics" else 0
-        if topic == "/joint_states":
-            js_log.setdefault(stamp, log_ns)
-            continue
-        if topic == "/actuator_command":
-            cmd_log.setdefault(stamp, log_ns)
+    """Rows per second of plant time and the nodes' last diagnostics."""
+    states, volts, diags = [], [], {}
+    for topic, _, m in read(folder, ["/opspace/state", "/actuator_command", "/diagnostics"]):
         if topic == "/opspace/state":
             t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
             p, o = m.pose.position, m.pose.orientation
@@ -99,9 +73,6 @@ def judge(folder: Path) -> tuple[list[list[str]], dict]:
         at_limit = " ".join(f"j{j + 1} {100 * f:.0f}%" for j, f in enumerate(sat) if f > 0) or "-"
         rows.append([f"{sec}-{sec + 1}", *(f"{s:.2f}" for s in tau.std(axis=0)),
                      f"{1e3 * np.linalg.norm(x - x0):.1f}", f"{angle:.1f}", at_limit])
-    stamps = sorted(js_log)
-    period = int(np.median(np.diff(stamps))) if len(stamps) > 1 else 0
-    diags["delays"] = answer_delays(js_log, cmd_log, period) if period > 0 else (np.zeros(1, dtype=int), 0)
     return rows, diags
 
 
@@ -129,17 +100,13 @@ def main(argv=None) -> int:
     sp, ts, op = d.get("/sim_plant", {}), d.get("/torque_servo", {}), d.get("/opspace_controller", {})
     stops = sum(int(v) for k, v in sp.items() if k.startswith("limit_hits."))
     lines += [f"sim_plant: zero-volt periods {sp.get('stale_command_periods', '?')} of {sp.get('steps', '?')} "
-              f"steps, joint-stop hits {stops}, real-time factor {sp.get('real_time_factor', '?')}",
+              f"steps, joint-stop hits {stops}, real-time factor {sp.get('real_time_factor', '?')}"
+              + (f", deadline misses (periods without the answer to their own state) "
+                 f"{sp.get('late_command_periods', '?')}" if a.mode == "realtime" else ""),
               f"torque_servo: {ts.get('rate_achieved_hz', '?')} Hz, watchdog trips {ts.get('watchdog_trips', '?')}, "
               f"sample -> command p50 / p99 {ts.get('latency_p50_s', '?')} / {ts.get('latency_p99_s', '?')} s",
               f"opspace_controller: {op.get('rate_achieved_hz', '?')} Hz, holds {op.get('holds', '?')}, "
               f"state -> command p50 / p99 {op.get('latency_p50_s', '?')} / {op.get('latency_p99_s', '?')} s"]
-    hist, unanswered = d["delays"]
-    total = max(int(hist.sum()) + unanswered, 1)
-    if a.mode == "realtime":     # lockstep: the plant waits for the answer (or lockstep_delay), exactly
-        lines.append("servo answer reached the recorder " + ", ".join(
-            f"{k} period{'s' if k != 1 else ''} late: {100 * n / total:.1f} %" for k, n in enumerate(hist) if n)
-            + f"; never answered (a newer sample was): {100 * unanswered / total:.1f} %")
     text = "\n".join(lines)
     print(text)
     a.out.mkdir(parents=True, exist_ok=True)

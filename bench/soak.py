@@ -1,9 +1,11 @@
 """Soak: the graph in realtime for ``--seconds`` (default 600) with ``fgraph bag record`` running;
 prints and writes (``--out``, default out/bench/soak/soak.json) what a long run must keep flat:
 
-- deadline misses: sim_plant periods stepped with no fresh command (the amplifier watchdog's 0 V,
-  ``stale_command_periods / steps``), the servo's missed / reused sensor samples and timer overruns,
-  torque_servo watchdog trips, sim_plant's dropped periods (real-time factor < 1);
+- deadline misses: sim_plant periods stepped without the servo's answer to their own state
+  (``late_command_periods / steps``), periods at 0 V for want of a fresh command (the amplifier
+  watchdog, ``stale_command_periods``), the servo's missed samples and timer overruns, torque_servo
+  watchdog trips, sim_plant's dropped periods (real-time factor < 1).  Nodes run with the
+  realtime priorities of `fgraph up` (force_graph.bringup.REALTIME);
 - latency: probe receive time - ActuatorCommand stamp (the system-clock stamp of the sensor sample it
   answers): sensor sample -> command received, p50 / p99 / max;
 - memory: RSS of every node process from /proc/<pid>/status each ``--sample-period``; growth per
@@ -34,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from experiments.common.commanders import commander_argv  # noqa: E402
 from experiments.common.output import DEFAULT_ROOT, out_dir  # noqa: E402
+from force_graph.bringup import REALTIME  # noqa: E402
 from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.fault_inject import DiagnosticsWatch, rss_bytes  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
@@ -47,20 +50,21 @@ def start_graph(g: Graph, kind: str, bag: Path, diag_period: float):
     rec = g.start_command(fgraph_argv("bag", "record", "-o", str(bag), "--flush-interval", "0.5", *RECORDED),
                           "recorder")
     g.wait(lambda: any(line.startswith("recording to") for line in rec.lines), 30, "recorder start")
-    d = {"diagnostics_period": diag_period}
+    def d(node: str) -> dict:                  # realtime mode and priority as `fgraph up` runs them
+        return {**REALTIME[node], "diagnostics_period": diag_period}
     if kind == "rig":
-        g.start("torque_servo", params={"mode": "realtime", **d})
+        g.start("torque_servo", params=d("torque_servo"))
         g.start_command(commander_argv("/", {"control_period": 0.002}), "commander")
         g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=2, timeout=60)
-        g.start("sim_plant", params={"mode": "realtime", "robot": "rig_free", **d})
+        g.start("sim_plant", params={**d("sim_plant"), "robot": "rig_free"})
     else:
-        g.start("torque_servo", params={"mode": "realtime", "robot": "puma560", "joints": PUMA_JOINTS, **d})
-        g.start("force_sensor_driver", params=d)
-        g.start("dynamics_coefficients", params={"mode": "realtime", **d})
-        g.start("opspace_controller", params={"mode": "realtime", **d})
+        g.start("torque_servo", params={**d("torque_servo"), "robot": "puma560", "joints": PUMA_JOINTS})
+        g.start("force_sensor_driver", params=d("force_sensor_driver"))
+        g.start("dynamics_coefficients", params=d("dynamics_coefficients"))
+        g.start("opspace_controller", params=d("opspace_controller"))
         g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=2, timeout=90)
         g.wait_for_topic("/dynamics/coefficients", publishers=1, subscribers=1, timeout=90)
-        g.start("sim_plant", params={"mode": "realtime", "robot": "puma560", **d})
+        g.start("sim_plant", params={**d("sim_plant"), "robot": "puma560"})
     return rec
 
 
@@ -110,6 +114,7 @@ def soak(seconds: float, kind: str, out: Path, domain: int, settle: float = 3.0,
         return _int(last.get(node, {}), key) - _int(first.get(node, {}), key)
     steps = delta("/sim_plant", "steps")
     stale = delta("/sim_plant", "stale_command_periods")
+    late = delta("/sim_plant", "late_command_periods")
     memory = {}
     for name, series in rss.items():
         t, b = np.array(series, dtype=float).T
@@ -121,12 +126,11 @@ def soak(seconds: float, kind: str, out: Path, domain: int, settle: float = 3.0,
                         "samples": int(len(t))}
     report = {
         "graph": kind, "seconds": seconds, "domain": domain, "alive": alive,
-        "plant_steps": steps, "stale_command_periods": stale,
-        "deadline_miss_rate": stale / steps if steps else float("nan"),
+        "plant_steps": steps, "stale_command_periods": stale, "late_command_periods": late,
+        "deadline_miss_rate": late / steps if steps else float("nan"),
         "plant_dropped_periods": delta("/sim_plant", "dropped_periods"),
         "plant_real_time_factor": float(last.get("/sim_plant", {}).get("real_time_factor", "nan")),
         "servo_missed_samples": delta("/torque_servo", "missed_samples"),
-        "servo_idle_ticks": delta("/torque_servo", "idle_ticks"),
         "servo_watchdog_trips": delta("/torque_servo", "watchdog_trips"),
         "servo_timer_overruns": _int(last.get("/torque_servo", {}), "overruns"),
         "latency_p50_s": float(np.percentile(window_ages, 50)) if window_ages.size else float("nan"),
@@ -146,8 +150,8 @@ def format_report(r: dict) -> str:
     lines = [f"soak: graph {r['graph']}, {r['seconds']:g} s realtime, domain {r['domain']} "
              "(shared machine: figures under load)",
              "| figure | value |", "|---|---|"]
-    for key in ("plant_steps", "stale_command_periods", "deadline_miss_rate", "plant_dropped_periods",
-                "plant_real_time_factor", "servo_missed_samples", "servo_idle_ticks", "servo_watchdog_trips",
+    for key in ("plant_steps", "stale_command_periods", "late_command_periods", "deadline_miss_rate",
+                "plant_dropped_periods", "plant_real_time_factor", "servo_missed_samples", "servo_watchdog_trips",
                 "servo_timer_overruns", "latency_p50_s", "latency_p99_s", "latency_max_s", "commands_seen"):
         v = r[key]
         lines.append(f"| {key} | {v:.4g} |" if isinstance(v, float) else f"| {key} | {v} |")

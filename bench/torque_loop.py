@@ -1,16 +1,17 @@
 """The torque loop in the running graph, realtime mode: sim_plant + torque_servo + commander processes.
 
-For each servo trigger (its own timer, or each sensor sample) and control rate (500 Hz, 1 kHz, 2 kHz)
-starts sim_plant (rig_free, realtime, that control
-period), torque_servo (realtime, redesign for that rate) and the square-wave commander (answers
-each /joint_states), lets it settle, measures for ``--seconds`` and prints:
+For each scheduling of the loop (normal, or SCHED_FIFO as ``fgraph up``) and control rate (500 Hz,
+1 kHz, 2 kHz) starts sim_plant (rig_free, realtime, that control period), torque_servo (realtime,
+redesign for that rate) and the square-wave commander (answers each /joint_states), lets it
+settle, measures for ``--seconds`` and prints:
 
 - from torque_servo's /diagnostics: achieved rate, timer jitter p50/p99, overruns, and its
   sensor-to-command latency (sensor sample written by sim_plant -> ActuatorCommand written,
-  DDS source time stamps), samples missed / reused;
+  DDS source time stamps);
 - from a probe in this process: end-to-end latency (probe receives the sensor sample with stamp s
   -> probe receives the ActuatorCommand stamped s), the share of plant periods answered;
-- from sim_plant's /diagnostics: real-time factor and stale-command (zero-volt) periods.
+- from sim_plant's /diagnostics: real-time factor, deadline misses (``late_command_periods``) and
+  stale-command (zero-volt) periods.
 
 Never asserts timing.  Domain $ROS_DOMAIN_ID, else 150 + pid % 50.
 
@@ -28,6 +29,7 @@ import numpy as np
 
 
 from force_graph import progress  # noqa: E402
+from force_graph.bringup import REALTIME  # noqa: E402
 from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.launch import Graph  # noqa: E402
 from force_graph.node import Node  # noqa: E402
@@ -35,15 +37,14 @@ from experiments.common.commanders import commander_argv  # noqa: E402
 
 
 TRIGGERS = {
-    # the servo's own timer at the control rate, free-running against the plant's timer
-    "timer": {"mode": "realtime"},
-    # sample-triggered: one answer per torque-sensor sample as it arrives, with the latest command
-    # (the node's lockstep mode with no wait for the command), phase-locked to the plant's sampling
-    "sensor": {"mode": "lockstep", "lockstep_command_wait": 0.0},
+    # realtime mode: the servo answers each torque-sensor sample as it arrives, on the normal scheduler
+    "normal": {"mode": "realtime"},
+    # the same with the SCHED_FIFO priorities `fgraph up` gives the torque loop (plant and servo)
+    "fifo": {"mode": "realtime", "realtime_priority": REALTIME["torque_servo"]["realtime_priority"]},
 }
 
 
-def measure(domain: int, rate: float, seconds: float, settle: float = 1.5, trigger: str = "timer",
+def measure(domain: int, rate: float, seconds: float, settle: float = 1.5, trigger: str = "normal",
             sensor_timeout: float = 0.0) -> dict:
     period = 1.0 / rate
     with Graph(domain, log=lambda name, line: None) as g, \
@@ -61,7 +62,8 @@ def measure(domain: int, rate: float, seconds: float, settle: float = 1.5, trigg
                                         "sensor_timeout": sensor_timeout})
         g.start_command(commander_argv("/", {"control_period": period}), "commander")
         g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=1, timeout=30)
-        g.start("sim_plant", params={"mode": "realtime", "robot": "rig_free", "control_period": period,
+        prio = {"realtime_priority": REALTIME["sim_plant"]["realtime_priority"]} if trigger == "fifo" else {}
+        g.start("sim_plant", params={"mode": "realtime", "robot": "rig_free", "control_period": period, **prio,
                                      "rate_hz": 5000.0 if rate <= 1000 else 10000.0, "diagnostics_period": 1.0})
         probe.spin(until=lambda: len(raw_t) > 10, timeout=30)
         g.check_alive()
@@ -87,15 +89,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="measurement window per rate [s]")
     ap.add_argument("--rates", type=float, nargs="+", default=[500.0, 1000.0, 2000.0], help="control rates [Hz]")
-    ap.add_argument("--triggers", nargs="+", choices=sorted(TRIGGERS), default=["timer", "sensor"],
-                    help="servo triggering: own timer, or each sensor sample")
+    ap.add_argument("--triggers", nargs="+", choices=sorted(TRIGGERS), default=["normal", "fifo"],
+                    help="scheduling of the torque loop: normal, or SCHED_FIFO as fgraph up runs it")
     ap.add_argument("--sensor-timeout", type=float, default=0.0,
                     help="torque_servo sensor_timeout [s] (0: its default, 10 periods and at least 10 ms)")
     args = ap.parse_args()
     domain = int(os.environ.get("ROS_DOMAIN_ID", 150 + os.getpid() % 50))
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}  (domain {domain}, {os.cpu_count()} cores)")
     head = (f"{'trigger':>7} {'rate':>6} {'achieved':>9} {'jit p50':>8} {'jit p99':>8} {'overruns':>8} {'lat p50':>8} "
-            f"{'lat p99':>8} {'e2e p50':>8} {'e2e p99':>8} {'answered':>8} {'missed':>6} {'reused':>6} "
+            f"{'lat p99':>8} {'e2e p50':>8} {'e2e p99':>8} {'answered':>8} {'late':>6} "
             f"{'plant RTF':>9} {'stale':>6} {'trips/s':>7}")
     rows = []
     bar = progress.Bar(len(args.triggers) * len(args.rates), "torque loop", "run")
@@ -107,14 +109,15 @@ def main() -> int:
         rows.append(f"{trigger:>7} {rate:6.0f} {float(s.get('rate_achieved_hz', 'nan')):9.1f} {ms('jitter_p50_s')} "
                     f"{ms('jitter_p99_s')} {s.get('overruns', '?'):>8} {ms('latency_p50_s')} {ms('latency_p99_s')} "
                     f"{r['e2e_p50_s'] * 1e3:8.3f} {r['e2e_p99_s'] * 1e3:8.3f} {r['answered']:8.1%} "
-                    f"{s.get('missed_samples', '?'):>6} {s.get('idle_ticks', '?'):>6} "
+                    f"{p.get('late_command_periods', '?'):>6} "
                     f"{float(p.get('real_time_factor', 'nan')):9.3f} {p.get('stale_command_periods', '?'):>6} "
                     f"{r['trips_per_s']:7.2f}")
         bar.update()
         progress.echo(rows[-1] if len(rows) > 1 else head + "\n" + rows[-1], flush=True)
     bar.close()
     print("times in ms; lat = servo's sensor-sample-written -> command-written (DDS source stamps); "
-          "e2e = probe receives sample -> probe receives its command; missed/reused/stale are counts since start; "
+          "e2e = probe receives sample -> probe receives its command; late (plant periods without the answer "
+          "to their own state) and stale are counts since start; "
           "trips/s = torque_servo watchdog trips per second in the window")
     progress.done(None, file=sys.stderr)
     return 0

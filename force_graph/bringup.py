@@ -43,8 +43,14 @@ LOCKSTEP = {"sim_plant": {"mode": "lockstep", "lockstep_timeout": 10.0},
             "torque_servo": {"mode": "lockstep", "lockstep_command_wait": 10.0},
             "dynamics_coefficients": {"mode": "lockstep", "use_sim_time": True},
             "opspace_controller": {"mode": "lockstep", "use_sim_time": True, "lockstep_wait": 10.0}}
-REALTIME = {"sim_plant": {"mode": "realtime"}, "torque_servo": {"mode": "realtime"},
-            "dynamics_coefficients": {"mode": "realtime"}, "opspace_controller": {"mode": "realtime"}}
+REALTIME = {"sim_plant": {"mode": "realtime", "realtime_priority": 60},
+            "force_sensor_driver": {"realtime_priority": 50},
+            "torque_servo": {"mode": "realtime", "realtime_priority": 60},
+            "dynamics_coefficients": {"mode": "realtime", "realtime_priority": 40},
+            "opspace_controller": {"mode": "realtime", "realtime_priority": 50}}
+"""Realtime: SCHED_FIFO priorities (force_graph.scheduling) -- the joint-torque loop (plant and
+servo) first, the 200 Hz outer loop and the force sensor next, the 100 Hz coefficients last;
+the recorder, bridge and this process stay on the normal scheduler (best effort)."""
 
 
 def tip_height(q) -> float:
@@ -120,6 +126,8 @@ class Status:
         sp = self.diag.get("/sim_plant", {})
         if "real_time_factor" in sp:
             parts.append(f"plant RTF {float(sp['real_time_factor']):.2f}")
+        if sp.get("mode") == "realtime" and int(sp.get("steps", 0)):   # the torque loop's deadline misses
+            parts.append(f"misses {100 * int(sp['late_command_periods']) / int(sp['steps']):.2f} %")
         if self.state is not None:
             f = self.state.wrench_measured.force
             parts.append(f"phase {self.PHASES.get(self.state.phase, self.state.phase)}")
@@ -139,8 +147,13 @@ def up(args) -> int:
     signal.signal(signal.SIGTERM, lambda *a: stop.update(now=True))
     logs: list[str] = []
     t0 = time.monotonic()
+
+    def log(name: str, line: str) -> None:
+        logs.append(f"[{name}] {line}")
+        if "realtime_priority" in line:            # refused SCHED_FIFO: the loop will not hold its rates
+            print(f"warning: {name}: {line.split(']: ', 1)[-1]}", flush=True)
     try:
-        with Graph(domain, log=lambda name, line: logs.append(f"[{name}] {line}")) as g, \
+        with Graph(domain, log=log) as g, \
                 Node("fgraph_up", domain_id=domain, install_signal_handlers=False) as probe:
             status = Status(probe)
             order = [n for n in NODES if n != "sim_plant"] + ["sim_plant"]   # the plant last: all are matched

@@ -115,6 +115,11 @@ class Timer:
     def cancel(self) -> None:
         self.cancelled = True
 
+    def restart(self) -> None:
+        """Run again, first one period from now (a cancelled timer as a re-armable one-shot)."""
+        self.cancelled = False
+        self.reset()
+
     @property
     def period(self) -> float:
         return self.period_ns / NS

@@ -13,7 +13,6 @@ sample is answered; older ones are stale and counted as ``missed_samples``.
 """
 from __future__ import annotations
 
-import collections
 import time
 from typing import Any, Callable
 
@@ -83,35 +82,6 @@ class LockstepAnswers:
             self.answer(s, item)
             done += 1
         return done
-
-
-class SampleQueue:
-    """Realtime counterpart: a timer-driven digital loop steps once per sample, oldest first, so its
-    compensators see the sample period they were designed for -- no sample used twice (the loop
-    holds its output on a tick without one, counted ``idle_ticks``), none skipped unless more than
-    ``backlog`` came between two ticks (the oldest are then dropped, counted ``missed_samples``)."""
-
-    def __init__(self, diagnostics=None, backlog: int = 8):
-        self._items: collections.deque = collections.deque()
-        self.backlog, self._diag = int(backlog), diagnostics
-        if diagnostics is not None:
-            for key in ("missed_samples", "idle_ticks"):
-                diagnostics.count(key, 0)
-
-    def put(self, item: Any) -> None:
-        self._items.append(item)
-        if len(self._items) > self.backlog:
-            self._items.popleft()
-            if self._diag is not None:
-                self._diag.count("missed_samples")
-
-    def take_all(self) -> list:
-        """The samples that came since the last take, oldest first (counted idle when none)."""
-        out = list(self._items)
-        self._items.clear()
-        if not out and self._diag is not None:
-            self._diag.count("idle_ticks")
-        return out
 
 
 class ByStamp:

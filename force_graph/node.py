@@ -43,7 +43,8 @@ import time
 import traceback
 from typing import Any, Callable
 
-from . import cdr, dds_config, msgs, names, param_services, parent, qos as qos_mod, ros_args, services as services_mod
+from . import cdr, dds_config, msgs, names, param_services, parent, qos as qos_mod, ros_args, scheduling
+from . import services as services_mod
 from .clock import Clock, SimClock, Timer, stamp_to_ns
 from .diagnostics import Diagnostics
 from .logging import Logger
@@ -123,7 +124,7 @@ def _reduce_timer_slack(slack_ns: int = 1000) -> None:
 
 
 _reduce_timer_slack()
-BUILTIN_PARAMETERS = ("use_sim_time",)
+BUILTIN_PARAMETERS = ("use_sim_time", "realtime_priority")
 DISCOVERY_TOPIC = "ros_discovery_info"
 
 
@@ -312,6 +313,7 @@ class Node:
         self._cond = threading.Condition()
         self._exec_lock = threading.Lock()
         self._shutdown = threading.Event()
+        self._signalled = False
         self._timers: list[Timer] = []
         self._topics: dict[str, Topic] = {}
         self.publishers: list[Publisher] = []
@@ -342,6 +344,12 @@ class Node:
         self.diagnostics = Diagnostics(self)
         use_sim_time = self.declare_parameter("use_sim_time", False, description="take time from /clock")
         self.clock: Clock = SimClock() if use_sim_time else Clock()
+        priority = self.declare_parameter("realtime_priority", 0, range=(0, scheduling.MAX_PRIORITY), description=(
+            "SCHED_FIFO priority of this node's threads (force_graph.scheduling); 0: the normal scheduler"))
+        granted, self.scheduling = scheduling.apply(priority)
+        self.diagnostics.values["scheduling"] = self.scheduling
+        if not granted:
+            self.logger.warn(f"realtime_priority {priority}: running {self.scheduling}")
         self._discovery_writer = None
         self._active = False  # announced in ros_discovery_info from the first spin on (after start-up checks)
         self.logger.attach(self.create_publisher("rcl_interfaces/msg/Log", "/rosout", qos_mod.ROSOUT,
@@ -495,6 +503,12 @@ class Node:
         self._wake()
 
     def _on_signal(self, signum, frame) -> None:
+        """SIGINT/SIGTERM.  Python runs a handler between two bytecodes of the main thread, so a
+        second signal can land inside the first handler's ``Event.set`` (which holds the event's
+        lock: a self-deadlock, seen with a parent-death SIGTERM); only the first one acts."""
+        if self._signalled:
+            return
+        self._signalled = True
         self.shutdown()
 
     def _enqueue(self, callback: Callable, item) -> None:
@@ -580,6 +594,8 @@ class Node:
             if self._want_parameter_services and self.parameter_services is None:
                 self.parameter_services = param_services.ParameterServices(self)
             self._announce()
+            if self.scheduling != scheduling.NORMAL:
+                scheduling.freeze_heap()
         if self._ws:
             return self._spin_once_waitset(timeout)
         with self._exec_lock:

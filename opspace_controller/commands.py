@@ -113,6 +113,10 @@ class CommandInputs:
             wrench_to_base(frame, wrench_vector(msg.wrench), np.eye(3), np.zeros(3), np.zeros(3), np.eye(3))
         if bad:
             return self._refuse(bad, f"force command in frame {frame!r}")
+        if not self.servo.force_controlled and np.any(f):          # kept: a TaskSpec may select axes later
+            self.diagnostics.count("force_without_force_axes")
+            self.get_logger().warn("force command while every axis is motion-controlled: no effect until "
+                                   "force_axes or a TaskSpec selects force control", throttle_s=5.0)
         self._apply_at(stamp_to_ns(msg.header.stamp), lambda t: self.servo.set_force(t, f))
 
     def _on_pose(self, msg) -> None:

@@ -81,7 +81,7 @@ class OpspaceControllerNode(CommandInputs, LockstepServo, Node):
         for k in ("nonfinite", "length", "names", "frame", "quaternion", "task_spec", "strategy", "coefficients",
                   "schedule"):
             self.diagnostics.count(f"rejected_{k}", 0)
-        for k in ("lockstep_wait_timeouts", "holds", "servo_steps"):
+        for k in ("lockstep_wait_timeouts", "holds", "servo_steps", "force_without_force_axes"):
             self.diagnostics.count(k, 0)
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)

@@ -228,6 +228,11 @@ class OpspaceServo:
         law.integrate = self.force_law.integrate
         self._law_old, self._law_t, self.force_law = self.force_law, t, law
 
+    @property
+    def force_controlled(self) -> bool:
+        """The task spec in force (or being blended in) force-controls some direction (Omega~ != 0)."""
+        return bool(np.any(self._omegas[1]))
+
     def set_force(self, t: float, f_base: np.ndarray) -> None:
         """Desired wrench on the environment [N, N m], base axes, about the control point."""
         f_base = np.asarray(f_base, dtype=float).reshape(6)

@@ -5,9 +5,12 @@ sim/wrench, sim/contact (sim_plant.outputs), /clock (lockstep), /diagnostics.
 lockstep: publish the state at t_k = k T (sim time from 0), then /clock; step once the ActuatorCommand
 stamped t_k arrives (``lockstep_timeout`` -> 0 V, counted) and applies it from t_(k+d)
 (``lockstep_delay`` d, a transport delay; 0 V before); stepping starts once a controller is
-matched.  realtime: a timer steps every period; t_k is on the system clock, so a command stamped by
-any node (or by hand, ``header: auto``) is judged by its age on that clock against the newest
-state published (older than ``command_timeout`` -> 0 V, the amplifier's watchdog).  Invalid or
+matched.  realtime: a timer steps every period with the latest command; t_k is on the system
+clock, so a command stamped by any node (or by hand, ``header: auto``) is judged by its age on that
+clock against the newest state published (older than ``command_timeout`` -> 0 V, the amplifier's
+watchdog).  When the controller's answer to the newest state is not in at the tick, the plant
+waits up to ``answer_wait`` periods for it; a period stepped without it is a deadline miss
+(``late_command_periods``).  Invalid or
 foreign commands -> 0 V, counted; |U| beyond the rated input saturates (counted); joint stops at
 the robot data's ranges.
 """
@@ -27,16 +30,16 @@ from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, load_schema
 from force_graph.services import add_set_bool, add_trigger
 from force_graph.startup import announce
-from sim_plant.build import build_plant, catch_up, command_fresh
+from sim_plant.build import build_plant
 from sim_plant.outputs import COUNTERS, clock_msg, report, state_messages, state_publishers
+from sim_plant.realtime_node import RealtimeStepping
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=[
     Check("contact needs the arm", lambda p: p.contact_enabled and p.robot != "puma560"
           and "contact.enabled needs robot puma560")])
-MAX_CATCHUP = 25  # realtime: most control periods stepped in one timer tick to catch up with wall time
 
 
-class SimPlantNode(Node):
+class SimPlantNode(RealtimeStepping, Node):
     """Flexible-joint PUMA 560 (or Pfeffer's joint-3 rig) stepped per control period."""
 
     def __init__(self, args=None):
@@ -44,7 +47,8 @@ class SimPlantNode(Node):
         p = self.declare_parameters(SCHEMA)
         if self.clock.sim:
             raise ValueError("sim_plant is the clock master: use_sim_time must be false")
-        self.prefer_executor_for(p.mode == "realtime")
+        # realtime: woken by each command too, so a tick waiting for its answer steps when it comes
+        self.prefer_executor("waitset" if p.mode == "realtime" else "listener")
         self.mode, self.period, self.lockstep_timeout = p.mode, p.control_period, p.lockstep_timeout
         self.start_readers = p.lockstep_start_readers
         self.plant, names, q0, self.u_max = build_plant(p)
@@ -70,9 +74,9 @@ class SimPlantNode(Node):
         self.diagnostics.start(p.diagnostics_period)
         self._out = self.plant.reset(q0, preload_gravity=p.preload_gravity)
         if self.mode == "realtime":
-            self._start()                                  # anchor before the timer's first deadline
-        self.create_timer(self.period if self.mode == "realtime" else min(0.01, self.lockstep_timeout / 4),
-                          self._tick if self.mode == "realtime" else self._poll)
+            self.start_realtime(p.answer_wait)
+        else:
+            self.create_timer(min(0.01, self.lockstep_timeout / 4), self._poll)
         announce(self, f"mode {self.mode}, {p.robot}, period {self.period:g} s, " + ("sim time, /clock" if clock else
                  "system-clock stamps"), "a controller (writer on actuator_command, reader of joint_states)"
                  if self.mode == "lockstep" else "")
@@ -88,6 +92,7 @@ class SimPlantNode(Node):
         stamp = stamp_to_ns(msg.header.stamp)
         if self.mode == "realtime":
             self._latest = (stamp, self._volts(msg))
+            self.command_arrived(stamp)
         elif self._since is None or stamp != self.k * self.period_ns:
             self.diagnostics.count("rejected_stamp")     # late (after a timeout), duplicate or foreign
         else:
@@ -101,21 +106,6 @@ class SimPlantNode(Node):
         elif time.monotonic() - self._since > self.lockstep_timeout:
             self.diagnostics.count("lockstep_timeouts")
             self._advance(self._zero)
-
-    def _tick(self) -> None:
-        """Realtime: catch plant time up to wall time, stepping with the latest fresh command
-        (``command_fresh``: judged against the newest state published before this tick)."""
-        fresh = command_fresh(self._latest, self.epoch_ns + self.k * self.period_ns, self.cmd_timeout_ns)
-        lag, late, dropped = catch_up(time.monotonic() - self._anchor, self.period, self.k, MAX_CATCHUP)
-        self.diagnostics.count("overruns", late)                   # periods stepped late
-        if dropped:                                                # too far behind: plant time slips
-            self.diagnostics.count("dropped_periods", dropped)
-            self._anchor += dropped * self.period
-            self.epoch_ns += dropped * self.period_ns
-        self.diagnostics.count("stale_command_periods", 0 if fresh else lag)
-        u = self._latest[1] if fresh else self._zero
-        for _ in range(lag):
-            self._advance(u)
 
     def _start(self) -> None:
         self._t_wall0 = self._anchor = time.monotonic()

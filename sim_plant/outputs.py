@@ -8,7 +8,7 @@ from force_graph.clock import ns_to_stamp
 
 
 COUNTERS = ("steps", "overruns", "dropped_periods", "lockstep_timeouts", "stale_command_periods",
-            "rejected_stamp", "saturated_commands")
+            "late_command_periods", "rejected_stamp", "saturated_commands")
 """/diagnostics counters of the sim_plant node, listed from the start."""
 
 

@@ -13,6 +13,8 @@ lockstep_start_readers: {type: int, default: 1, range: [1, 1000],
                          description: "lockstep: start once joint_states has this many matched readers (count a recorder in, so the bag holds sample 0)"}
 lockstep_delay: {type: int, default: 0, unit: periods, range: [0, 100],
                  description: "lockstep: transport delay, the command answering t_k drives the amplifiers from t_(k+d) (0 V before); 0: from t_k"}
+answer_wait: {type: float, default: 0.25, unit: periods, range: [0.0, 0.5],
+              description: "realtime: when the answer to the newest state is not in at a period's tick, wait up to this share of a control period for it before stepping with the previous command (a deadline miss, counted as late_command_periods); 0: step at the tick"}
 command_timeout: {type: float, default: 0.0, unit: s, range: [0.0, 10.0],
                   description: "realtime: age of a stale command on the shared system clock (0: 3 control periods); then zero volts (the amplifier watchdog)"}
 command_source: {type: str, default: "",

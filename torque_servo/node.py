@@ -2,9 +2,10 @@
 
 In: joint_torque_command (gamma_d [N m], one writer), joint_torque_sensors/raw (V_s [V], gamma = V_s/g_s,
 eq 18), joint_states (motor speed for friction comp).  Out: actuator_command (U [V], eq 17, stamped with
-the sensor sample it answers).  realtime: a timer runs the law once per sample that came since its
-last tick, in order (``SampleQueue``: no sample used twice), and publishes the newest answer; lockstep:
-one command per sensor sample t_k once its joint state and a command stamped >= t_k are in.  Watchdog
+the sensor sample it answers).  realtime: each sensor sample runs the law once as it arrives (the
+sample is the servo's clock, as an ADC's conversion interrupt is; the timer at ``rate`` only
+watches for a silent sensor); lockstep: one command per sensor sample t_k once its joint state and
+a command stamped >= t_k are in.  Watchdog
 (times in plant time, lockstep, or the node's clock): a command older than command_timeout periods
 -> robot puma560 (stale_command_action auto / gravity_hold): blend over ramp_time from the last good
 command to the safe hold g(q) - D q_dot (robot data + tool, D = hold_damping) and hold it until a
@@ -26,7 +27,7 @@ from force_graph.authority import CommandAuthority
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.diagnostics import LoopReport
 from force_graph.joints import JointOrder
-from force_graph.lockstep import ByStamp, LockstepAnswers, SampleQueue
+from force_graph.lockstep import ByStamp, LockstepAnswers
 from force_graph.node import Node, main_wrapper
 from force_graph.params import load_schema
 from force_graph.services import add_arm_with_token, add_set_bool
@@ -45,7 +46,7 @@ class TorqueServoNode(Node):
         super().__init__("torque_servo", args=args)
         p = self.declare_parameters(SCHEMA)
         self.mode, rate, self.cmd_wait = p.mode, p.rate, p.lockstep_command_wait
-        self.prefer_executor_for(p.mode == "realtime")
+        self.prefer_executor("waitset" if p.mode == "realtime" else "listener")   # realtime: woken per sample
         self.joints, self._sensor_order, self._state_order = (       # commands: rejected_*, sensors, states
             JointOrder(p.joints, self.diagnostics, key) for key in ("rejected", "rejected_sensor", "rejected_states"))
         b = build(p, watchdog_log(self.get_logger(), self.diagnostics, p.ramp_time))   # law, g_s, N, watchdog
@@ -53,7 +54,7 @@ class TorqueServoNode(Node):
         self.limits = CommandLimiter(p.torque_limit, p.torque_rate_limit, b.n)      # counted below
         self.tau_d, self.cons, self._js, self._cmd_seen = np.zeros(b.n), np.zeros(b.n, dtype=bool), None, -1
         self.js_in = JointStates(self._state_order, self.gear, b.hold is not None)  # (N q_dot, q, q_dot)
-        self.samples, self._vel, self._sensor_stamps = SampleQueue(self.diagnostics), ByStamp(), ByStamp()
+        self._vel, self._sensor_stamps = ByStamp(), ByStamp()
         self.future_ns, self.seq, self.loop_report, self._last = b.future_ns, 0, LoopReport(), None
         self.lockstep = LockstepAnswers(self._answer, self.cmd_wait, self.diagnostics, self.get_logger().warn)
         cmd_sub = self.create_subscription("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
@@ -112,9 +113,11 @@ class TorqueServoNode(Node):
             self._sensor_stamps.newest = max(self._sensor_stamps.newest, stamp)
             self.lockstep.add(stamp, (volts / self.g_s, src))
             self.lockstep.poll()
-        else:
-            self.samples.put((stamp, volts / self.g_s, src))
-            self.wd.sensor_received(self.now())
+        else:                                            # realtime: the sample triggers the law
+            now, tau_m = self.now(), volts / self.g_s
+            self.wd.sensor_received(now)
+            self._last = (stamp, tau_m, now)
+            self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), src)
 
     def _on_states(self, msg) -> None:
         js = self.js_in.take(msg)
@@ -137,17 +140,13 @@ class TorqueServoNode(Node):
         self._publish(s, self.servo(s * 1e-9, self.tau_d, self.cons, tau_m, js), src)
 
     def _tick(self) -> None:
-        """Realtime: one control period on the latest sample.  Lockstep: answer samples whose wait ran out."""
+        """Realtime: the sensor watchdog (no sample for sensor_timeout: ramp).  Lockstep: answer
+        samples whose wait ran out."""
         if self.mode == "lockstep":
             self.lockstep.poll(timeouts=True)
             return
-        new, now = self.samples.take_all(), self.now()
-        for stamp, tau_m, src in new:                      # the law once per sample, in order
-            u = self.servo(now, self.tau_d, self.cons, tau_m, self._js)
-        if new:
-            self._last = (stamp, tau_m, now)
-            self._publish(stamp, u, src)                   # the plant applies the newest answer
-        elif self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
+        now = self.now()
+        if self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
             stamp, tau_m, _ = self._last                   # no sample for sensor_timeout: the watchdog ramps
             self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), None)
 

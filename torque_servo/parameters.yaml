@@ -1,14 +1,14 @@
 # torque_servo node parameters (force_graph.params.load_schema): one declaration each.
 mode: {type: str, default: realtime, choices: [realtime, lockstep],
-       description: "own timer, or one answer per sensor sample (sim_plant lockstep)"}
+       description: "realtime: one answer per sensor sample as it arrives, watchdogs on the node's clock; lockstep: one answer per sample once its inputs are in (sim_plant lockstep)"}
 rate: {type: float, default: 500.0, unit: Hz, range: [10.0, 10000.0],
-       description: "control rate (lockstep: the plant's); compensators are designed for it"}
+       description: "control rate, the plant's sample rate; compensators are designed for it"}
 preset: {type: str, default: redesigned, choices: [eq23_printed, redesigned],
          description: "eq (23) as printed (500 Hz only), or our pole-placement redesign (500 Hz, 1 kHz, 2 kHz)"}
 computation_delay: {type: float, default: 0.0004, unit: s, range: [0.0, 0.1],
                     description: "computation delay designed for; whole periods are also applied as a FIFO (paper: 0.4 ms)"}
 transport_delay: {type: float, default: 0.0, unit: s, range: [0.0, 0.1],
-                  description: "delay the graph adds between sensor sample and actuation, designed for but not applied (fgraph up realtime: half a period, the realtime plant applies a command from 0 to 1 period late)"}
+                  description: "delay the graph adds between sensor sample and actuation, designed for but not applied (fgraph up realtime: half a period, the realtime plant applies a command on time or, on a deadline miss, 1 period late)"}
 joints: {type: list, default: [joint3],
          description: "joint names in amplifier order (rig: joint3; PUMA: joint1..joint6, see robot)"}
 robot: {type: str, default: rig, choices: [rig, puma560],

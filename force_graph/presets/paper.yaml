@@ -27,4 +27,7 @@ dynamics_coefficients:
     rate: 100.0
 opspace_controller:
   ros__parameters:
+    # base z force-controlled (0 N until a force command): a force published on
+    # /opspace/force_command presses the tool on the plane; x, y and orientation hold the pose
+    force_axes: [2]
     rate: 200.0

@@ -76,7 +76,8 @@ def test_lockstep_rest_torque_refused_inputs_and_stale_hold(graph, domain_id):
             probe.spin(until=lambda: pub.matched_count > 0, timeout=10)
             pub.publish(m)
             probe.spin(until=lambda: cnt(key) >= n, timeout=10)
-        for frame, fz in (("moon", -10.0), ("base_link", float("nan"))):
+        # ... and a valid force while every axis is motion-controlled (force_axes []): counted, no effect
+        for frame, fz in (("moon", -10.0), ("base_link", float("nan")), ("base_link", -5.0)):
             w = fpub.msg_type()
             w.header.frame_id, w.wrench.force.z = frame, fz
             fpub.publish(w)
@@ -87,7 +88,7 @@ def test_lockstep_rest_torque_refused_inputs_and_stale_hold(graph, domain_id):
         ns_to_stamp(10_000 * T_NS, bad.header.stamp)
         plant.pub.publish(bad)
         want = {"rejected_task_spec": 2, "rejected_strategy": 1, "rejected_frame": 1, "rejected_nonfinite": 2,
-                "rejected_quaternion": 1}
+                "rejected_quaternion": 1, "force_without_force_axes": 1}
         counted = lambda: all(int(diag.get(f"{ns}/opspace_controller", {}).get(k, 0)) >= n for k, n in want.items())
         probe.spin(until=counted, timeout=20)
         probe.spin(until=lambda: plant.pump(40), timeout=40)
@@ -107,6 +108,7 @@ def test_lockstep_rest_torque_refused_inputs_and_stale_hold(graph, domain_id):
 
     assert int(d["rejected_task_spec"]) == 2 and int(d["rejected_strategy"]) == 1
     assert int(d["rejected_frame"]) == 1 and int(d["rejected_nonfinite"]) == 2 and int(d["rejected_quaternion"]) == 1
+    assert int(d["force_without_force_axes"]) == 1
     # one command per sample, stamped with it
     assert all(k * T_NS in plant.cmds for k in range(80))
     g = make_dynamics("puma560", "tool0", [0, 1, 2, 3, 4, 5], 0.02)(PUMA560_QN).g

@@ -45,7 +45,7 @@ def test_get_set_describe_and_refusals(graph, client_node):
     client_node.create_subscription("rcl_interfaces/msg/ParameterEvent", "/parameter_events", events.append,
                                     ps.PARAMETER_EVENTS)
     pc = ParameterClient(client_node, "/param_helper", timeout=10.0)
-    assert pc.list() == ["axes", "gain", "mode", "use_sim_time"]
+    assert pc.list() == ["axes", "gain", "mode", "realtime_priority", "use_sim_time"]
     assert pc.get(["gain", "mode", "axes", "undeclared"]) == [200.0, "free", [0.0, 0.0, 1.0], None]
     assert pc.types(["gain", "mode", "axes", "undeclared"]) == [ps.DOUBLE, ps.STRING, ps.DOUBLE_ARRAY, ps.NOT_SET]
 
@@ -107,7 +107,7 @@ def test_cli_dump_load_round_trip(graph, domain_id, tmp_path):
     d = _cli(domain_id, "param", "describe", "/param_helper", "gain")
     assert "  Type: double" in d.stdout and "    Min value: 0.0" in d.stdout and "unit: N/m" in d.stdout
     lst = _cli(domain_id, "param", "list", "/param_helper")
-    assert lst.stdout.split() == ["axes", "gain", "mode", "use_sim_time"]
+    assert lst.stdout.split() == ["axes", "gain", "mode", "realtime_priority", "use_sim_time"]
 
 
 def test_cli_bad_input_is_one_line_and_exit_2(graph, domain_id, tmp_path):

@@ -324,3 +324,47 @@ def test_lockstep_delay_applies_each_command_d_periods_later(graph, domain_id):
     assert x[-1] - x[0] > 1e-4                                    # 2 V turned the free link
     assert np.array_equal(y[d:], x[: n + 1 - d]), np.flatnonzero(y[d:] != x[: n + 1 - d])
     assert np.array_equal(y[: 5 + d + 1], np.full(5 + d + 1, y[0]))   # at rest until 2 V arrives at t_(5+d)
+
+
+def test_realtime_answer_wait_lets_a_late_answer_drive_its_own_period(graph, domain_id):
+    """sim_plant realtime ``answer_wait``: a controller whose answer comes after the period's tick
+    (every other answer 1.2 periods after its state arrived, so 0.2 T or more after the tick; the
+    probe adds a few ms) still drives that period when the answer comes within the wait; with no
+    wait each such period is a deadline miss (``late_command_periods``).  Counted after start-up."""
+    period, skip, n_states = 0.05, 10, 50
+    delays = (0.3 * period, 1.2 * period)
+    with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+        diag, pubs, states, due = _diagnostics(probe), {}, {}, []
+        for ns, wait in (("/w", 0.45), ("/n", 0.0)):
+            states[ns] = []
+            pubs[ns] = probe.create_publisher("force_graph_msgs/msg/ActuatorCommand", f"{ns}/actuator_command")
+
+            def answer(msg, ns=ns):
+                states[ns].append(msg)
+                cmd = pubs[ns].msg_type(name=["joint3"], voltage=[0.0], sequence=len(states[ns]))
+                cmd.header.stamp = msg.header.stamp
+                due.append((time.monotonic() + delays[len(states[ns]) % 2], ns, cmd))
+            probe.create_subscription("sensor_msgs/msg/JointState", f"{ns}/joint_states", answer)
+            graph.start("sim_plant", namespace=ns, label=ns, params={
+                "mode": "realtime", "robot": "rig_free", "control_period": period, "answer_wait": wait,
+                "command_timeout": 0.2, "diagnostics_period": 0.1})
+        counts = lambda ns: {k: int(diag.get(f"{ns}/sim_plant", {}).get(k, 0))
+                             for k in ("steps", "late_command_periods")}
+        first, deadline = {}, time.monotonic() + 60
+        while time.monotonic() < deadline:
+            probe.spin_once(0.0005)
+            now = time.monotonic()
+            for item in sorted(d for d in due if d[0] <= now):   # the slow controller's answers
+                due.remove(item)
+                pubs[item[1]].publish(item[2])
+            for ns in states:
+                if ns not in first and counts(ns)["steps"] >= skip:
+                    first[ns] = counts(ns)
+            if len(first) == len(states) and all(counts(ns)["steps"] >= first[ns]["steps"] + n_states - skip
+                                                 for ns in states):
+                break
+        graph.check_alive()
+        d = {ns: {k: counts(ns)[k] - first[ns][k] for k in first[ns]} for ns in states}
+    assert all(c["steps"] >= n_states - skip for c in d.values()), d
+    assert d["/w"]["late_command_periods"] <= 0.05 * d["/w"]["steps"], d         # waited for, on time
+    assert d["/n"]["late_command_periods"] >= 0.4 * d["/n"]["steps"], d          # every other period

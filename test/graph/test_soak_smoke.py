@@ -11,8 +11,8 @@ import pytest
 from force_graph import dds_config
 
 SOAK = Path(__file__).resolve().parents[2] / "bench" / "soak.py"
-FIGURES = ("plant_steps", "stale_command_periods", "deadline_miss_rate", "servo_missed_samples",
-           "servo_watchdog_trips", "latency_p99_s", "latency_max_s", "memory", "recorder")
+FIGURES = ("plant_steps", "stale_command_periods", "late_command_periods", "deadline_miss_rate",
+           "servo_missed_samples", "servo_watchdog_trips", "latency_p99_s", "latency_max_s", "memory", "recorder")
 
 
 def _run(domain_id, tmp_path, seconds, graph, timeout):

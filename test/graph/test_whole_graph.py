@@ -2,8 +2,10 @@
 domain.  Lockstep runs are deterministic (two runs bit-identical); the demo task, shortened, meets
 its thresholds; ``fgraph up`` brings the graph up and tears it down."""
 import json
+import math
 import signal
 import subprocess
+import warnings
 
 import pytest
 
@@ -125,12 +127,45 @@ def test_fgraph_up_refuses_a_bad_config_in_one_line(domain_id, tmp_path):
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and "no_such_node" in out.stderr, out.stderr
 
 
-@pytest.mark.timing
-def test_realtime_graph_holds_its_rates(domain_id):
-    env = dds_config.child_env(domain_id)
-    out = subprocess.run(fgraph_argv("up", "--duration", "8"), env=env, text=True, capture_output=True, timeout=120)
-    assert out.returncode == 0, out.stdout + out.stderr
-    last = [line for line in out.stdout.splitlines() if "plant RTF" in line][-1]
-    rtf = float(last.split("plant RTF")[1].split("|")[0])
-    assert rtf > 0.99, last
-
+def test_realtime_graph_holds_its_rates_and_the_arm(domain_id):
+    """Issue 16 item 4: ``fgraph up`` in realtime on this machine.  After 2 s of warm-up, over 5 s
+    of plant time: the torque loop misses under 1 % of its deadlines (periods the plant steps
+    without the servo's answer to their own state), every node keeps its rate within 2 %, the
+    plant keeps wall time, and with nobody commanding the tool stays within 5 mm.  The loop needs
+    SCHED_FIFO (``realtime_priority``); where the machine refuses it, each node and ``fgraph up``
+    must say so (and the figures are not asserted: they do not hold on the normal scheduler)."""
+    up = subprocess.Popen(fgraph_argv("up", "--duration", "30"), env=dds_config.child_env(domain_id),
+                          text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
+            diag, poses = {}, []
+            probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: diag.update(
+                {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
+            probe.create_subscription("force_graph_msgs/msg/OpspaceState", "/opspace/state", lambda m: poses.append(
+                (m.pose.position.x, m.pose.position.y, m.pose.position.z)), qos.DEFAULT.replace(depth=1000))
+            steps = lambda: int(diag.get("/sim_plant", {}).get("steps", 0))
+            probe.spin(until=lambda: steps() >= 1000, timeout=60)
+            a, n0 = {k: dict(v) for k, v in diag.items()}, len(poses)
+            probe.spin(until=lambda: steps() >= int(a["/sim_plant"]["steps"]) + 2500, timeout=20)
+            b, window = {k: dict(v) for k, v in diag.items()}, poses[n0:]
+    finally:
+        up.send_signal(signal.SIGINT)
+        out = up.communicate(timeout=60)[0]
+    assert up.returncode == 0, out
+    nodes = ("/sim_plant", "/torque_servo", "/opspace_controller", "/dynamics_coefficients", "/force_sensor_driver")
+    sched = {n: b[n]["scheduling"] for n in nodes}
+    if not all(v.startswith("SCHED_FIFO") for v in sched.values()):
+        assert all("refused" in v for v in sched.values()), sched
+        assert out.count("realtime_priority") >= len(nodes) and "warning:" in out, out
+        warnings.warn(f"SCHED_FIFO refused on this machine ({sched['/sim_plant']}): reported as it must be; "
+                      "the realtime figures need it and are not asserted here")
+        return
+    d = lambda key: int(b["/sim_plant"][key]) - int(a["/sim_plant"][key])
+    assert d("steps") >= 2500 and d("late_command_periods") < 0.01 * d("steps"), (d("late_command_periods"), b)
+    assert d("stale_command_periods") == 0 and d("dropped_periods") == 0, b["/sim_plant"]
+    assert float(b["/sim_plant"]["real_time_factor"]) > 0.99, b["/sim_plant"]
+    for node, hz in (("/torque_servo", 500), ("/opspace_controller", 200), ("/dynamics_coefficients", 100)):
+        assert abs(float(b[node]["rate_achieved_hz"]) - hz) < 0.02 * hz, (node, b[node])
+    assert int(b["/torque_servo"]["watchdog_trips"]) == int(a["/torque_servo"]["watchdog_trips"]), b["/torque_servo"]
+    drift = max(math.dist(p, window[0]) for p in window)
+    assert len(window) > 500 and drift < 5e-3, (len(window), drift)

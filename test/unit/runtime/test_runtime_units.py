@@ -162,6 +162,19 @@ def test_timer_deadlines_are_absolute_and_overruns_counted():
     assert tm._next == 1_000_000_000 + 9 * 10_000_000  # still on the original grid
 
 
+def test_a_cancelled_timer_restarts_as_a_one_shot_one_period_from_now():
+    clock = SimClock()
+    clock.set_ns(1_000_000_000)
+    tm = Timer(0.004, lambda: None, clock)
+    tm.cancel()
+    clock.set_ns(1_010_000_000)
+    assert not tm.due()                        # cancelled: never due
+    tm.restart()
+    assert not tm.due() and tm._next == 1_014_000_000
+    clock.set_ns(1_014_000_000)
+    assert tm.due()
+
+
 def test_sim_clock_wait_until():
     clock = SimClock()
     threading.Timer(0.05, lambda: clock.set_ns(5)).start()

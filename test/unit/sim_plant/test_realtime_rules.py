@@ -1,5 +1,6 @@
-"""The realtime plant's pure stepping rules (sim_plant.build): catch-up and the amplifier watchdog."""
-from sim_plant.build import catch_up, command_fresh
+"""The realtime plant's pure stepping rules (sim_plant.build): catch-up, the amplifier watchdog and
+the deadline-miss count."""
+from sim_plant.build import catch_up, command_fresh, deadline_misses
 
 T_NS = 2_000_000                      # 500 Hz control period [ns]
 TIMEOUT_NS = 3 * T_NS                 # the node's default command_timeout: 3 periods
@@ -24,3 +25,13 @@ def test_a_dead_controller_times_out_and_a_future_stamp_is_not_fresh():
     assert command_fresh((7 * T_NS, [0.0]), 10 * T_NS, TIMEOUT_NS)                # 3 periods old: fresh
     assert not command_fresh((7 * T_NS - 1, [0.0]), 10 * T_NS, TIMEOUT_NS)       # older: 0 V
     assert not command_fresh((14 * T_NS, [0.0]), 10 * T_NS, TIMEOUT_NS)          # far ahead of the plant
+
+
+def test_deadline_misses_are_the_periods_stepped_without_the_answer_to_their_own_state():
+    t_ref = 10 * T_NS                                          # the newest state published
+    assert deadline_misses((t_ref, [0.0]), t_ref, 1) == 0      # answered in time
+    assert deadline_misses((t_ref - T_NS, [0.0]), t_ref, 1) == 1   # the previous answer held: a miss
+    assert deadline_misses(None, t_ref, 1) == 1                # nobody answers
+    assert deadline_misses((t_ref, [0.0]), t_ref, 3) == 2      # a burst: only the first was published
+    assert deadline_misses((t_ref + 5 * T_NS, [0.0]), t_ref, 1) == 0   # stamped later (by hand): current
+    assert deadline_misses((t_ref, [0.0]), t_ref, 0) == 0      # nothing stepped

@@ -1,0 +1,79 @@
+"""sim_plant's realtime stepping (a mixin of SimPlantNode): a timer tick per control period catches
+plant time up to wall time with the latest command, waiting up to ``answer_wait`` periods for the
+controller's answer to the newest state; periods stepped without it are deadline misses."""
+from __future__ import annotations
+
+import time
+
+from force_graph import scheduling
+from sim_plant.build import catch_up, command_fresh, deadline_misses
+
+MAX_CATCHUP = 25  # most control periods stepped in one timer tick to catch up with wall time
+
+
+class RealtimeStepping:
+    """Needs from the node: period, period_ns, k, epoch_ns, _anchor, _latest, cmd_timeout_ns,
+    _zero, scheduling, diagnostics, create_timer, _start() and _advance(u)."""
+
+    def start_realtime(self, answer_wait: float) -> None:
+        """Start plant time now, then the period timer (its first deadline one period later) and,
+        with ``answer_wait`` > 0 [periods], the one-shot wait timer.  A real-time process freezes
+        its start-up heap first (as the node's first spin would, after plant time had begun)."""
+        if self.scheduling != scheduling.NORMAL:
+            scheduling.freeze_heap()
+        self._start()
+        self.create_timer(self.period, self._tick)
+        self._waiting, self._wait_timer = False, None
+        if answer_wait > 0:
+            self._wait_timer = self.create_timer(answer_wait * self.period, self._wait_over)
+            self._wait_timer.cancel()
+
+    def command_arrived(self, stamp: int) -> None:
+        """A new latest command: the answer a waiting tick waits for steps it now."""
+        if self._waiting and stamp >= self.epoch_ns + self.k * self.period_ns:
+            self._step_now()
+
+    def _tick(self) -> None:
+        """Realtime period tick: step now, or -- when a controller's answer to the newest state is
+        not in yet -- wait up to ``answer_wait`` for it (``_on_command`` or ``_wait_over`` steps)."""
+        if self._waiting:                                  # a wait that ran into this tick
+            self._step_now()
+        if self._wait_timer is not None and self._answer_pending():
+            self._waiting = True
+            self._wait_timer.restart()
+        else:
+            self._step_now()
+
+    def _answer_pending(self) -> bool:
+        """A period is due and the latest command is fresh but answers an older state than the
+        newest published (a command stamped later, e.g. by hand, counts as current)."""
+        t_ref = self.epoch_ns + self.k * self.period_ns
+        due = int((time.monotonic() - self._anchor) / self.period) > self.k
+        return due and self._latest is not None and self._latest[0] < t_ref \
+            and command_fresh(self._latest, t_ref, self.cmd_timeout_ns)
+
+    def _wait_over(self) -> None:
+        self._wait_timer.cancel()
+        if self._waiting:
+            self._step_now()
+
+    def _step_now(self) -> None:
+        """Catch plant time up to wall time, stepping with the latest fresh command (``command_fresh``:
+        judged against the newest state published before this tick)."""
+        self._waiting = False
+        if self._wait_timer is not None:
+            self._wait_timer.cancel()
+        t_ref = self.epoch_ns + self.k * self.period_ns
+        fresh = command_fresh(self._latest, t_ref, self.cmd_timeout_ns)
+        lag, late, dropped = catch_up(time.monotonic() - self._anchor, self.period, self.k, MAX_CATCHUP)
+        self.diagnostics.count("overruns", late)                   # periods stepped late
+        if dropped:                                                # too far behind: plant time slips
+            self.diagnostics.count("dropped_periods", dropped)
+            self._anchor += dropped * self.period
+            self.epoch_ns += dropped * self.period_ns
+        self.diagnostics.count("stale_command_periods", 0 if fresh else lag)
+        self.diagnostics.count("late_command_periods", deadline_misses(self._latest, t_ref, lag))
+        u = self._latest[1] if fresh else self._zero
+        for _ in range(lag):
+            self._advance(u)
+
