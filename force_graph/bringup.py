@@ -110,24 +110,43 @@ class Status:
     def __init__(self, node: Node):
         self.diag: dict[str, dict] = {}
         self.state = None
+        self._misses = ((0, 0), (0, 0))          # (steps, late_command_periods) of the last two reports
         node.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: self.diag.update(
             {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
         # polled when the line is drawn: no wake-up per 200 Hz (1 kHz modern) state message
         self._state = node.create_subscription("force_graph_msgs/msg/OpspaceState", "/opspace/state", None,
                                                qos.DEFAULT.replace(depth=1), polled=True)
 
+    def summary(self) -> str | None:
+        """Realtime: the torque loop's deadline misses over the whole run (None in lockstep)."""
+        sp = self.diag.get("/sim_plant", {})
+        if sp.get("mode") != "realtime" or not int(sp.get("steps", 0)):
+            return None
+        steps, late = int(sp["steps"]), int(sp.get("late_command_periods", 0))
+        return (f"torque loop: {late} deadline misses in {steps} plant periods ({100 * late / steps:.2f} %, "
+                f"start-up included), plant real-time factor {float(sp.get('real_time_factor', 'nan')):.3f}")
+
     def line(self, t: float) -> str:
         self.state = self._state.take_latest() or self.state
         def rate(name: str) -> str:
             v = self.diag.get(f"/{name}", {}).get("rate_achieved_hz")
             return f"{float(v):.0f} Hz" if v not in (None, "nan") else "-"
-        parts = [f"t {t:6.1f} s", f"torque_servo {rate('torque_servo')}", f"opspace {rate('opspace_controller')}",
+        def p99(name: str) -> str:                 # sensor sample -> command [ms]
+            v = self.diag.get(f"/{name}", {}).get("latency_p99_s")
+            return f" (p99 {1e3 * float(v):.1f} ms)" if v not in (None, "nan") else ""
+        parts = [f"t {t:6.1f} s", f"torque_servo {rate('torque_servo')}{p99('torque_servo')}",
+                 f"opspace {rate('opspace_controller')}{p99('opspace_controller')}",
                  f"coeffs {rate('dynamics_coefficients')}"]
         sp = self.diag.get("/sim_plant", {})
         if "real_time_factor" in sp:
             parts.append(f"plant RTF {float(sp['real_time_factor']):.2f}")
-        if sp.get("mode") == "realtime" and int(sp.get("steps", 0)):   # the torque loop's deadline misses
-            parts.append(f"misses {100 * int(sp['late_command_periods']) / int(sp['steps']):.2f} %")
+        if sp.get("mode") == "realtime":           # the torque loop's deadline misses, last diagnostics period
+            now = (int(sp.get("steps", 0)), int(sp.get("late_command_periods", 0)))
+            if now[0] != self._misses[1][0]:
+                self._misses = (self._misses[1], now)
+            (s0, l0), (s1, l1) = self._misses
+            if s1 > s0:
+                parts.append(f"misses {100 * (l1 - l0) / (s1 - s0):.1f} %")
         if self.state is not None:
             f = self.state.wrench_measured.force
             parts.append(f"phase {self.PHASES.get(self.state.phase, self.state.phase)}")
@@ -186,7 +205,8 @@ def up(args) -> int:
                 if time.monotonic() - last >= 0.5:
                     last = time.monotonic()
                     print(("\r" if tty else "") + status.line(last - t0), end="" if tty else "\n", flush=True)
-            print("\nstopping ...", flush=True)
+            summary = status.summary()
+            print("\n" + (summary + "\n" if summary else "") + "stopping ...", flush=True)
     except LaunchError as exc:
         print(f"\nerror: {exc}", file=sys.stderr)
         print("\n".join(logs[-20:]), file=sys.stderr)
