@@ -54,7 +54,11 @@ class ForceSensorDriver(Node):
                                                 qos.SENSOR_DATA)
         self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", self.on_wrench,
                                  qos.DEFAULT.replace(depth=WRENCH_DEPTH))
-        self.create_subscription("sensor_msgs/msg/JointState", "/joint_states", self.on_joint_state)
+        # system time: the newest joint state is taken when sets are delivered (no decode and no
+        # forward kinematics per 500 Hz state); sim time: every state, poses by stamp
+        self.states = self.create_subscription("sensor_msgs/msg/JointState", "/joint_states", *(
+            (self.on_joint_state, qos.DEFAULT) if self.clock.sim else (None, qos.DEFAULT.replace(depth=1))),
+            polled=not self.clock.sim)
         self.create_subscription("std_msgs/msg/Empty", "~/tare", lambda _msg: self.request_tare())
         add_trigger(self, "~/tare", self.request_tare)            # std_srvs/Trigger, same rules as the topic
         self.create_timer(p.poll_period, self.tick)
@@ -115,6 +119,10 @@ class ForceSensorDriver(Node):
                     self.driver.tare()             # start-up tare at the first set with a known orientation
                 self.deliver(gset, bad, stamp_ns)
         else:
+            if sets or self.pose is None:
+                js = self.states.take_latest()
+                if js is not None:
+                    self.on_joint_state(js)
             for gset, bad, stamp_ns in sets:
                 self.deliver(gset, bad, stamp_ns)
         if sets:

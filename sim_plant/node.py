@@ -47,8 +47,7 @@ class SimPlantNode(RealtimeStepping, Node):
         p = self.declare_parameters(SCHEMA)
         if self.clock.sim:
             raise ValueError("sim_plant is the clock master: use_sim_time must be false")
-        # realtime: woken by each command too, so a tick waiting for its answer steps when it comes
-        self.prefer_executor("waitset" if p.mode == "realtime" else "listener")
+        self.prefer_executor_for(p.mode == "realtime")
         self.mode, self.period, self.lockstep_timeout = p.mode, p.control_period, p.lockstep_timeout
         self.start_readers = p.lockstep_start_readers
         self.plant, names, q0, self.u_max = build_plant(p)

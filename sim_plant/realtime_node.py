@@ -1,6 +1,8 @@
 """sim_plant's realtime stepping (a mixin of SimPlantNode): a timer tick per control period catches
 plant time up to wall time with the latest command, waiting up to ``answer_wait`` periods for the
-controller's answer to the newest state; periods stepped without it are deadline misses."""
+controller's answer to the newest state; periods stepped without it are deadline misses.  The node
+runs the ``paced`` executor (one wake-up per period, samples taken right before a timer): a waiting
+tick looks for the answer ``WAIT_LOOKS`` times over the wait, so only a wait costs wake-ups."""
 from __future__ import annotations
 
 import time
@@ -9,6 +11,7 @@ from force_graph import scheduling
 from sim_plant.build import catch_up, command_fresh, deadline_misses
 
 MAX_CATCHUP = 25  # most control periods stepped in one timer tick to catch up with wall time
+WAIT_LOOKS = 4    # a waiting tick looks for its answer this many times over answer_wait
 
 
 class RealtimeStepping:
@@ -23,23 +26,23 @@ class RealtimeStepping:
             scheduling.freeze_heap()
         self._start()
         self.create_timer(self.period, self._tick)
-        self._waiting, self._wait_timer = False, None
+        self._wait_s, self._wait_until, self._wait_timer = answer_wait * self.period, None, None
         if answer_wait > 0:
-            self._wait_timer = self.create_timer(answer_wait * self.period, self._wait_over)
+            self._wait_timer = self.create_timer(self._wait_s / WAIT_LOOKS, self._look_again)
             self._wait_timer.cancel()
 
     def command_arrived(self, stamp: int) -> None:
         """A new latest command: the answer a waiting tick waits for steps it now."""
-        if self._waiting and stamp >= self.epoch_ns + self.k * self.period_ns:
+        if self._wait_until is not None and stamp >= self.epoch_ns + self.k * self.period_ns:
             self._step_now()
 
     def _tick(self) -> None:
         """Realtime period tick: step now, or -- when a controller's answer to the newest state is
-        not in yet -- wait up to ``answer_wait`` for it (``_on_command`` or ``_wait_over`` steps)."""
-        if self._waiting:                                  # a wait that ran into this tick
+        not in yet -- wait up to ``answer_wait`` for it (``command_arrived`` or ``_look_again`` steps)."""
+        if self._wait_until is not None:                  # a wait that ran into this tick
             self._step_now()
         if self._wait_timer is not None and self._answer_pending():
-            self._waiting = True
+            self._wait_until = time.monotonic() + self._wait_s
             self._wait_timer.restart()
         else:
             self._step_now()
@@ -52,15 +55,18 @@ class RealtimeStepping:
         return due and self._latest is not None and self._latest[0] < t_ref \
             and command_fresh(self._latest, t_ref, self.cmd_timeout_ns)
 
-    def _wait_over(self) -> None:
-        self._wait_timer.cancel()
-        if self._waiting:
+    def _look_again(self) -> None:
+        """While waiting (the commands taken just before this ran step it if the answer came):
+        step with the latest once the wait is over."""
+        if self._wait_until is None:
+            self._wait_timer.cancel()
+        elif time.monotonic() >= self._wait_until:
             self._step_now()
 
     def _step_now(self) -> None:
         """Catch plant time up to wall time, stepping with the latest fresh command (``command_fresh``:
         judged against the newest state published before this tick)."""
-        self._waiting = False
+        self._wait_until = None
         if self._wait_timer is not None:
             self._wait_timer.cancel()
         t_ref = self.epoch_ns + self.k * self.period_ns

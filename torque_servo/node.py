@@ -37,6 +37,8 @@ from torque_servo.build import CHECKS, SENSOR_RANGE_V, JointStates, build, statu
 from torque_servo.limits import CommandLimiter
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=CHECKS)
+WATCHDOG_LOOK_S = 0.004
+"""Realtime: how often the sensor watchdog looks for a silent sensor [s] (sensor_timeout >= 10 ms)."""
 
 
 class TorqueServoNode(Node):
@@ -75,7 +77,9 @@ class TorqueServoNode(Node):
                                                         "clamped_torque_rate"), 0))
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
-        self.loop = self.create_timer(1.0 / rate if self.mode == "realtime" else 0.005, self._tick)
+        # realtime: the sensor watchdog's look (samples drive the law); lockstep: the waits' timeouts
+        self.loop = self.create_timer(max(1.0 / rate, WATCHDOG_LOOK_S) if self.mode == "realtime" else 0.005,
+                                      self._tick)
         announce(self, f"mode {self.mode}, {rate:g} Hz, {p.robot} ({p.preset}), stale command -> {b.stale}"
                  + ("" if self.arming.armed else ", DISARMED until ~/arm_with_token"), "commands and sensor samples")
 
