@@ -58,7 +58,8 @@ def start_graph(g: Graph, kind: str, bag: Path, diag_period: float):
         g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=2, timeout=60)
         g.start("sim_plant", params={**d("sim_plant"), "robot": "rig_free"})
     else:
-        g.start("torque_servo", params={**d("torque_servo"), "robot": "puma560", "joints": PUMA_JOINTS})
+        g.start("torque_servo", params={**d("torque_servo"), "robot": "puma560", "joints": PUMA_JOINTS,
+                                        "command_timeout": 7.5})   # as the paper preset: 3 opspace periods
         g.start("force_sensor_driver", params=d("force_sensor_driver"))
         g.start("dynamics_coefficients", params=d("dynamics_coefficients"))
         g.start("opspace_controller", params=d("opspace_controller"))
