@@ -602,11 +602,7 @@ class Node:
             ran = self._run_due_timers()
             if ran:
                 return True
-            wait = timeout
-            for tm in self._timers:
-                due_in = tm.time_until_due()
-                if due_in is not None:
-                    wait = due_in if wait is None else min(wait, due_in)
+            wait = self._next_wait(timeout)
             with self._cond:
                 if not self._queue and not self._shutdown.is_set() and (wait is None or wait > 0):
                     self._cond.wait(wait)
@@ -615,6 +611,13 @@ class Node:
                 self._run_callback(item[0], item[1])
                 ran = True
             return self._run_due_timers() or ran
+
+    def _next_wait(self, timeout: float | None) -> float | None:
+        """Seconds until the next timer deadline, at most ``timeout`` (None: no timer, no timeout)."""
+        dues = [d for d in (tm.time_until_due() for tm in self._timers) if d is not None]
+        if timeout is not None:
+            dues.append(timeout)
+        return min(dues) if dues else None
 
     def _take_ready(self, rel_ns: int) -> bool:
         """Wait up to ``rel_ns`` for the wait-set, then take and dispatch what is ready."""
@@ -649,11 +652,7 @@ class Node:
                 return True
             if self._shutdown.is_set():
                 return False
-            wait = timeout
-            for tm in self._timers:
-                due_in = tm.time_until_due()
-                if due_in is not None:
-                    wait = due_in if wait is None else min(wait, due_in)
+            wait = self._next_wait(timeout)
             rel_ns = _DDS_INFINITY if wait is None else max(0, int(wait * 1e9))
             ran = self._take_ready(rel_ns)
             if queue:
@@ -673,8 +672,7 @@ class Node:
             return True
         if ran or self._shutdown.is_set():
             return ran
-        wait = min(d for d in (tm.time_until_due() for tm in self._timers) if d is not None)
-        wait = wait if timeout is None else min(wait, timeout)
+        wait = self._next_wait(timeout)
         c = _c()
         if c.waitset_wait(self._ws_idle, self._ws_xs, 1, max(0, int(wait * 1e9))) > 0:
             c.take_guardcondition(self._guard, self._guard_flag)   # woken for queued work
