@@ -54,19 +54,15 @@ def apply(priority: int) -> tuple[bool, str]:
 
 
 def freeze_heap() -> None:
-    """Collect once, then move every object alive to the collector's permanent generation
-    (``gc.freeze``): a real-time loop built at start-up no longer pays for scanning its models,
-    types and buffers in each full collection (milliseconds for a node with Pinocchio and
+    """Once per process: collect, then move every object alive to the collector's permanent
+    generation (``gc.freeze``): a real-time loop built at start-up no longer pays for scanning its
+    models, types and buffers in each full collection (milliseconds for a node with Pinocchio and
     Cyclone loaded); objects made later are collected as usual."""
-    gc.collect()
-    gc.freeze()
+    global _frozen
+    if not _frozen:
+        gc.collect()
+        gc.freeze()
+        _frozen = True
 
 
-def current() -> str:
-    """The calling thread's policy and priority, e.g. ``'SCHED_FIFO 60'``."""
-    if not hasattr(os, "sched_getscheduler"):
-        return NORMAL
-    policy = os.sched_getscheduler(0)
-    if policy == os.SCHED_FIFO:
-        return f"SCHED_FIFO {os.sched_getparam(0).sched_priority}"
-    return NORMAL if policy == os.SCHED_OTHER else f"policy {policy}"
+_frozen = False

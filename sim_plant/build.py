@@ -53,9 +53,14 @@ def command_fresh(latest: tuple[int, object] | None, t_ref_ns: int, timeout_ns: 
     return latest is not None and abs(t_ref_ns - latest[0]) <= timeout_ns
 
 
+def answers(latest: tuple[int, object] | None, t_ref_ns: int) -> bool:
+    """Realtime: the latest command answers the newest published state t_ref -- stamped t_ref, or
+    later (a command not answering states, e.g. published by hand, counts as current)."""
+    return latest is not None and latest[0] >= t_ref_ns
+
+
 def deadline_misses(latest: tuple[int, object] | None, t_ref_ns: int, lag: int) -> int:
     """Realtime: of the ``lag`` periods stepped now, those without the answer to their own state --
     the torque loop's deadline misses.  Only the first period's state (t_ref, the newest published)
-    can have been answered; the latest command answers it if stamped t_ref or later (a later stamp:
-    a command not answering states, e.g. published by hand)."""
-    return max(lag - int(latest is not None and latest[0] >= t_ref_ns), 0)
+    can have been answered (``answers``)."""
+    return max(lag - int(answers(latest, t_ref_ns)), 0)

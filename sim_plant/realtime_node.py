@@ -8,7 +8,7 @@ from __future__ import annotations
 import time
 
 from force_graph import scheduling
-from sim_plant.build import catch_up, command_fresh, deadline_misses
+from sim_plant.build import answers, catch_up, command_fresh, deadline_misses
 
 MAX_CATCHUP = 25  # most control periods stepped in one timer tick to catch up with wall time
 WAIT_LOOKS = 4    # a waiting tick looks for its answer this many times over answer_wait
@@ -23,7 +23,7 @@ class RealtimeStepping:
         with ``answer_wait`` > 0 [periods], the one-shot wait timer.  A real-time process freezes
         its start-up heap first (as the node's first spin would, after plant time had begun)."""
         if self.scheduling != scheduling.NORMAL:
-            scheduling.freeze_heap()
+            scheduling.freeze_heap()               # once per process: the first spin then skips it
         self._start()
         self.create_timer(self.period, self._tick)
         self._wait_s, self._wait_until, self._wait_timer = answer_wait * self.period, None, None
@@ -33,7 +33,7 @@ class RealtimeStepping:
 
     def command_arrived(self, stamp: int) -> None:
         """A new latest command: the answer a waiting tick waits for steps it now."""
-        if self._wait_until is not None and stamp >= self.epoch_ns + self.k * self.period_ns:
+        if self._wait_until is not None and answers((stamp, None), self._t_newest_ns):
             self._step_now()
 
     def _tick(self) -> None:
@@ -47,13 +47,16 @@ class RealtimeStepping:
         else:
             self._step_now()
 
+    @property
+    def _t_newest_ns(self) -> int:
+        """Stamp of the newest state published, t_k [ns]."""
+        return self.epoch_ns + self.k * self.period_ns
+
     def _answer_pending(self) -> bool:
-        """A period is due and the latest command is fresh but answers an older state than the
-        newest published (a command stamped later, e.g. by hand, counts as current)."""
-        t_ref = self.epoch_ns + self.k * self.period_ns
-        due = int((time.monotonic() - self._anchor) / self.period) > self.k
-        return due and self._latest is not None and self._latest[0] < t_ref \
-            and command_fresh(self._latest, t_ref, self.cmd_timeout_ns)
+        """A period is due and the latest command is fresh but does not answer the newest state."""
+        t_ref = self._t_newest_ns
+        due = catch_up(time.monotonic() - self._anchor, self.period, self.k, MAX_CATCHUP)[0] > 0
+        return due and not answers(self._latest, t_ref) and command_fresh(self._latest, t_ref, self.cmd_timeout_ns)
 
     def _look_again(self) -> None:
         """While waiting (the commands taken just before this ran step it if the answer came):
@@ -69,7 +72,7 @@ class RealtimeStepping:
         self._wait_until = None
         if self._wait_timer is not None:
             self._wait_timer.cancel()
-        t_ref = self.epoch_ns + self.k * self.period_ns
+        t_ref = self._t_newest_ns
         fresh = command_fresh(self._latest, t_ref, self.cmd_timeout_ns)
         lag, late, dropped = catch_up(time.monotonic() - self._anchor, self.period, self.k, MAX_CATCHUP)
         self.diagnostics.count("overruns", late)                   # periods stepped late

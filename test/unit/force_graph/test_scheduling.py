@@ -23,7 +23,8 @@ granted, text = scheduling.apply(int(sys.argv[1]))
 policies = {tid: os.sched_getscheduler(int(tid)) for tid in os.listdir("/proc/self/task")}
 scheduling.freeze_heap()
 import gc
-print(json.dumps({"granted": granted, "text": text, "current": scheduling.current(), "fifo": os.SCHED_FIFO,
+main = [os.sched_getscheduler(0), os.sched_getparam(0).sched_priority]
+print(json.dumps({"granted": granted, "text": text, "current": main, "fifo": os.SCHED_FIFO,
                   "policies": sorted(policies.values()), "frozen": gc.get_freeze_count()}))
 ev.set()
 """
@@ -41,7 +42,7 @@ def _child(priority: int, unprivileged: bool = False) -> dict:
 
 def test_zero_leaves_the_normal_scheduler_and_out_of_range_is_refused():
     assert scheduling.apply(0) == (True, scheduling.NORMAL)
-    assert scheduling.current() == scheduling.NORMAL
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER
     for bad in (-1, 100):
         with pytest.raises(ValueError, match="realtime_priority"):
             scheduling.apply(bad)
@@ -51,17 +52,17 @@ def test_fifo_reaches_every_thread_or_none_and_says_which():
     r = _child(7)
     assert len(r["policies"]) >= 2                          # the main thread and the one started first
     if r["granted"]:
-        assert r["text"] == r["current"] == "SCHED_FIFO 7"
+        assert r["text"] == "SCHED_FIFO 7" and r["current"] == [r["fifo"], 7]
         assert set(r["policies"]) == {r["fifo"]}
     else:                                                   # refused: no half-real-time process
-        assert r["text"].startswith("SCHED_OTHER (SCHED_FIFO 7 refused") and r["current"] == "SCHED_OTHER"
+        assert r["text"].startswith("SCHED_OTHER (SCHED_FIFO 7 refused") and r["current"][0] != r["fifo"]
         assert r["fifo"] not in r["policies"]
     assert r["frozen"] > 1000                               # the start-up heap left the collector's scans
 
 
 def test_without_the_privilege_every_thread_stays_normal_and_the_refusal_says_why():
     r = _child(7, unprivileged=True)
-    assert not r["granted"] and r["current"] == "SCHED_OTHER" and r["fifo"] not in r["policies"]
+    assert not r["granted"] and r["current"][0] != r["fifo"] and r["fifo"] not in r["policies"]
     assert r["text"].startswith("SCHED_OTHER (SCHED_FIFO 7 refused: Operation not permitted"), r["text"]
 
 
