@@ -33,6 +33,7 @@ from force_graph.params import load_schema
 from force_graph.services import add_arm_with_token, add_set_bool
 from force_graph.startup import announce
 from torque_servo.arming import ArmGate
+from torque_servo.command_input import TorqueCommandInput
 from torque_servo.build import CHECKS, SENSOR_RANGE_V, JointStates, build, status, watchdog_log
 from torque_servo.limits import CommandLimiter
 
@@ -41,7 +42,7 @@ WATCHDOG_LOOK_S = 0.004
 """Realtime: how often the sensor watchdog looks for a silent sensor [s] (sensor_timeout >= 10 ms)."""
 
 
-class TorqueServoNode(Node):
+class TorqueServoNode(TorqueCommandInput, Node):
     """Joint-torque servo (Pfeffer et al. 1989): JointTorqueCommand + torque sensors -> ActuatorCommand."""
 
     def __init__(self, args=None):
@@ -82,30 +83,6 @@ class TorqueServoNode(Node):
                                       self._tick)
         announce(self, f"mode {self.mode}, {rate:g} Hz, {p.robot} ({p.preset}), stale command -> {b.stale}"
                  + ("" if self.arming.armed else ", DISARMED until ~/arm_with_token"), "commands and sensor samples")
-
-    def _on_command(self, msg) -> None:
-        if not self.authority.admit(msg):
-            return
-        stamp = stamp_to_ns(msg.header.stamp)
-        newest = max(self._vel.newest, self._sensor_stamps.newest)
-        if self.mode == "lockstep" and stamp > newest + self.future_ns:     # answers no sample we know
-            self.diagnostics.count("rejected_stamp")
-            return self.get_logger().warn(f"refused a command stamped {stamp * 1e-9:.4f} s: no such sample", 1.0)
-        flags = list(msg.constrained) or [False] * self.joints.n
-        tau = self.joints.take(msg.name, msg.torque)
-        cons = self.joints.take(msg.name, np.asarray(flags, dtype=float)) if tau is not None else None
-        if tau is None or cons is None:                  # refused: the last good command stays in force
-            self.get_logger().warn("refused JointTorqueCommand; last good command kept", throttle_s=1.0)
-        else:
-            self.tau_d, clamped, rated = self.limits(stamp * 1e-9 if self.mode == "lockstep" else self.now(), tau)
-            self.diagnostics.count("clamped_torque", int(clamped.sum()))
-            self.diagnostics.count("clamped_torque_rate", int(rated.sum()))
-            self.cons = cons > 0.5
-            self.wd.command_received(stamp * 1e-9 if self.mode == "lockstep" else self.now())
-        if self.mode == "lockstep":                      # the controller answered sample <= stamp
-            self._cmd_seen = max(self._cmd_seen, stamp)
-            self.lockstep.arrived("command")
-            self.lockstep.poll()
 
     def _on_sensor(self, msg) -> None:
         volts = self._sensor_order.take(msg.name, msg.voltage, limit=SENSOR_RANGE_V)
