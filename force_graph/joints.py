@@ -28,27 +28,41 @@ class JointOrder:
         self._index = {n: i for i, n in enumerate(names)}
         self._diag = diagnostics
         self._prefix = prefix
+        self._names_seen, self._perm = None, None   # the last message's names and their permutation
         if diagnostics is not None:
             for r in REASONS:
                 diagnostics.count(f"{prefix}_{r}", 0)
 
     def check(self, names: Sequence[str], values, limit: float | None = None) -> tuple[str | None, np.ndarray | None]:
-        """(None, values in our order) or (reason, None); ``limit``: refuse |value| > limit."""
+        """(None, values in our order) or (reason, None); ``limit``: refuse |value| > limit.
+        The common case -- the same names as the last message, every value finite and in range --
+        costs one reduction and one cached permutation (a 500 Hz loop calls this per message)."""
         v = np.asarray(values, dtype=float).reshape(-1)
         if v.size != self.n or (len(names) and len(names) != self.n):
             return "length", None
-        if not np.all(np.isfinite(v)):
-            return "nonfinite", None
-        if limit is not None and np.any(np.abs(v) > limit):
-            return "range", None
+        peak = np.abs(v).max()                  # NaN propagates: it fails both comparisons below
+        if not (peak <= limit if limit is not None else peak < np.inf):
+            return ("range" if limit is not None and np.isfinite(v).all() else "nonfinite"), None
         if len(names):
-            idx = [self._index.get(x, -1) for x in names]
-            if -1 in idx or len(set(idx)) != self.n:
+            if names != self._names_seen:
+                self._names_seen, self._perm = list(names), self._permutation(names)
+            if self._perm is False:
                 return "names", None
-            out = np.empty(self.n)
-            out[idx] = v
-            v = out
+            if self._perm is not None:
+                v = v[self._perm]
         return None, v
+
+    def _permutation(self, names: Sequence[str]):
+        """Index array taking a message in ``names`` order into ours; None for our own order, False
+        for unknown or duplicate names."""
+        idx = [self._index.get(x, -1) for x in names]
+        if -1 in idx or len(set(idx)) != self.n:
+            return False
+        if idx == list(range(self.n)):
+            return None
+        perm = np.empty(self.n, dtype=np.intp)
+        perm[idx] = np.arange(self.n)
+        return perm
 
     def take(self, names: Sequence[str], values, limit: float | None = None, clip=None) -> np.ndarray | None:
         """Values in our order, or None with the refusal counted; ``clip`` (per joint or scalar):
@@ -56,7 +70,7 @@ class JointOrder:
         reason, v = self.check(names, values, limit)
         if reason is not None and self._diag is not None:
             self._diag.count(f"{self._prefix}_{reason}")
-        if v is not None and clip is not None and np.any(np.abs(v) > clip):
+        if v is not None and clip is not None and (np.abs(v) > clip).any():
             if self._diag is not None:
                 self._diag.count("saturated_commands")
             v = np.clip(v, -np.asarray(clip), np.asarray(clip))
