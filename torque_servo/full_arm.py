@@ -11,8 +11,8 @@ Design (pure, numpy/pinocchio in, numbers out):
   joint-limit box;
 - ``design_arm``: ``design.design_compensator`` per joint at the nominal inertia (diag M at home),
   ``check_arm_design``: closed-loop poles and margins at the workspace extremes;
-- ``PerJointServoLaw``: one ``servo_law.TorqueServoLaw`` per joint behind the law's call signature
-  (so friction compensation and compensators can differ per joint).
+- ``PerJointServoLaw``: ``servo_law.TorqueServoLaw`` with one config per joint (friction
+  compensation and compensators differ per joint), starting bumpless.
 
 """
 from __future__ import annotations
@@ -314,50 +314,33 @@ def design_report(rates=(500.0, 1000.0), delay_s: float = PAPER_DELAY) -> tuple[
 
 
 # --------------------------------------------------------------------------- servo law
-class PerJointServoLaw:
-    """Six ``TorqueServoLaw`` (one joint each) behind the law's call signature, so compensators,
-    parameters and friction compensation differ per joint. All configs share rate and delay."""
+class PerJointServoLaw(TorqueServoLaw):
+    """The arm's ``TorqueServoLaw`` with one ``ServoConfig`` per joint (compensators, actuator
+    parameters and friction compensation differ per joint; rate and delay are shared), starting
+    bumpless.  Joint j gets exactly what a one-joint law with config j gives (elementwise arithmetic)."""
 
     def __init__(self, configs, bumpless_start: bool = True) -> None:
         configs = tuple(configs)
+        if not configs:
+            raise ValueError("PerJointServoLaw: need at least one ServoConfig")
+        if len({(c.rate_hz, c.computation_delay_s) for c in configs}) != 1:
+            raise ValueError("PerJointServoLaw: all joints must share rate_hz and computation_delay_s")
         self.bumpless_start = bumpless_start
         """Take the first sample after ``reset`` as a steady state: fill every compensator's history
         with it (``DiscreteCompensator.preload``, compensator output 0 since the feed-forward
         carries the static torque). Without it, an arm that starts holding gravity torque (35 N m
         on joint 2) sees a step from the zero history and is kicked by ~0.07 rad."""
-        if not configs:
-            raise ValueError("PerJointServoLaw: need at least one ServoConfig")
-        if len({(c.rate_hz, c.computation_delay_s) for c in configs}) != 1:
-            raise ValueError("PerJointServoLaw: all joints must share rate_hz and computation_delay_s")
-        self.configs = configs
-        self.n = len(configs)
-        self.laws = [TorqueServoLaw(c, 1) for c in configs]
-        self.delay_periods = self.laws[0].delay_periods
-        """Whole control periods of computation delay [-]."""
-        self.actuation_offset_s = self.laws[0].actuation_offset_s
-        """Fractional delay [s] the plant harness applies."""
-        self._started = False
+        super().__init__(configs, len(configs))
 
     @property
     def period_s(self) -> float:
         """Control period [s]."""
-        return self.configs[0].period_s
+        return self.config.period_s
 
     def reset(self) -> None:
         """Reset every joint's law (the next call starts bumpless if ``bumpless_start``)."""
-        for law in self.laws:
-            law.reset()
+        super().reset()
         self._started = False
-
-    @property
-    def saturated(self) -> np.ndarray:
-        """Per joint, the amplifier command was clipped last period [-]."""
-        return np.array([law.saturated[0] for law in self.laws])
-
-    @property
-    def active_constrained(self) -> np.ndarray:
-        """Per joint, the constrained compensator is active [-]."""
-        return np.array([law.active_constrained[0] for law in self.laws])
 
     def __call__(self, tau_desired, tau_measured, constrained=None, motor_velocity=None) -> np.ndarray:
         """One period: desired / measured link torques [N.m], flags, motor speeds [rad/s] -> U [V]."""
@@ -369,12 +352,9 @@ class PerJointServoLaw:
             raise ValueError(f"constrained: expected {n} flags, got shape {cons.shape}")
         w = None if motor_velocity is None else validate_vector(motor_velocity, n, "motor_velocity")
         if self.bumpless_start and not self._started:
-            for j, law in enumerate(self.laws):
-                law.preload(tau_d[j:j + 1], tau_m[j:j + 1])
+            self.preload(tau_d, tau_m)
         self._started = True
-        cons = cons.astype(bool)
-        return np.array([law.step_validated(tau_d[j:j + 1], tau_m[j:j + 1], cons[j:j + 1],
-                                            None if w is None else w[j:j + 1])[0] for j, law in enumerate(self.laws)])
+        return self.step_validated(tau_d, tau_m, cons.astype(bool), w)
 
 
 def arm_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool = True,

@@ -97,24 +97,36 @@ def validate_vector(x, n: int, name: str) -> np.ndarray:
 
 
 class TorqueServoLaw:
-    """The joint-torque inner loop for ``n_joints`` joints; call once per period."""
+    """The joint-torque inner loop for ``n_joints`` joints; call once per period.  ``config``: one
+    ``ServoConfig`` for every joint, or one per joint (each with one compensator pair and actuator;
+    all sharing rate and computation delay) -- the arithmetic is elementwise either way, so joint j
+    gets exactly what a one-joint law with its config gives."""
 
-    def __init__(self, config: ServoConfig, n_joints: int) -> None:
+    def __init__(self, config: ServoConfig | tuple[ServoConfig, ...], n_joints: int) -> None:
         if n_joints < 1:
             raise ValueError(f"n_joints must be >= 1, got {n_joints}")
-        self.config = config
-        self.n = n_joints
-        self._params = _per_joint(config.params, n_joints, "params")
-        free = _per_joint(config.free, n_joints, "free")
-        cons = _per_joint(config.constrained, n_joints, "constrained")
-        self._comps = [
-            (DiscreteCompensator(f, config.reference_path), DiscreteCompensator(c, config.reference_path))
-            for f, c in zip(free, cons)
-        ]
+        configs = (config,) * n_joints if isinstance(config, ServoConfig) else tuple(config)
+        if len(configs) != n_joints:
+            raise ValueError(f"{len(configs)} ServoConfigs for {n_joints} joints")
+        if len({(c.rate_hz, c.computation_delay_s) for c in configs}) != 1:
+            raise ValueError("every joint's ServoConfig must share rate_hz and computation_delay_s")
+        if isinstance(config, ServoConfig):    # one config: its per-joint fields hold one value or n
+            pick = lambda name: _per_joint(getattr(config, name), n_joints, name)
+        else:                                  # one config per joint: each field holds its joint's value
+            pick = lambda name: tuple(_per_joint(getattr(c, name), 1, name)[0] for c in configs)
+        self.config, self.configs, self.n = configs[0], configs, n_joints
+        config = configs[0]
+        self._params = pick("params")
+        self._comps = [(DiscreteCompensator(f, c.reference_path), DiscreteCompensator(k, c.reference_path))
+                       for f, k, c in zip(pick("free"), pick("constrained"), configs)]
+        a = lambda name: np.array([getattr(c, name) for c in configs], dtype=float)
+        self._u_max, self._ff_gain, self._fc_nm = a("u_max"), a("feedforward_gain"), a("friction_comp_nm")
+        self._fc_band, self._fc_vband = a("friction_comp_band"), a("friction_comp_velocity_band")
+        self._fc_on = self._fc_nm > 0
         self._g_s = np.array([p.g_s for p in self._params])
         self._ff = np.array([1.0 / p.static_volts_to_torque for p in self._params])
         self._v_per_nm = np.array([p.volts_per_motor_torque for p in self._params])
-        self._tau_limit = 2.0 * config.u_max * np.array([p.static_volts_to_torque for p in self._params])
+        self._tau_limit = 2.0 * self._u_max * np.array([p.static_volts_to_torque for p in self._params])
         """|tau_d| clip [N m]: twice the static link torque at full amplifier voltage (never reached)."""
         whole = int(np.floor(config.computation_delay_s * config.rate_hz + 1e-9))
         self.delay_periods = whole
@@ -176,29 +188,29 @@ class TorqueServoLaw:
     def step_validated(self, tau_d: np.ndarray, tau_m: np.ndarray, cons: np.ndarray, w) -> np.ndarray:
         """``__call__`` on inputs already checked: float arrays (n,) [N.m], bool flags (n,), motor
         speeds (n,) [rad/s] or None."""
-        n, cfg = self.n, self.config
         # an absurd command (1e30 N m) saturates like any command beyond full voltage, instead of
         # cancelling to 0 V in floating point: clip at the static torque of u_max [N m]
         tau_d = np.clip(tau_d, -self._tau_limit, self._tau_limit)
-        extra = cfg.feedforward_gain * self._ff * tau_d
-        if cfg.friction_comp_nm > 0:
-            direction = np.tanh((tau_d - tau_m) / cfg.friction_comp_band)  # breakaway toward the error
+        extra = self._ff_gain * self._ff * tau_d
+        if self._fc_on.any():
+            direction = np.tanh((tau_d - tau_m) / self._fc_band)  # breakaway toward the error
             if w is not None:
-                blend = np.clip(np.abs(w) / cfg.friction_comp_velocity_band, 0.0, 1.0)
+                blend = np.clip(np.abs(w) / self._fc_vband, 0.0, 1.0)
                 direction = blend * np.sign(w) + (1.0 - blend) * direction  # moving: kinetic friction
-            extra = extra + cfg.friction_comp_nm * self._v_per_nm * direction
+            with_fc = extra + self._fc_nm * self._v_per_nm * direction
+            extra = with_fc if self._fc_on.all() else np.where(self._fc_on, with_fc, extra)
         r_v, y_v = self._g_s * tau_d, self._g_s * tau_m
-        u = np.empty(n)
+        u, u_max, active, last = np.empty(self.n), self._u_max, self._active, self._last_u
         for j, (free, con) in enumerate(self._comps):
-            comp = con if cons[j] else free
-            if cons[j] != self._active[j]:
+            comp, e, top = (con if cons[j] else free), extra[j], u_max[j]
+            if cons[j] != active[j]:
                 if self._primed:  # bumpless switch; the first call starts from reset state
-                    comp.preload(r_v[j], y_v[j], self._last_u[j] - extra[j])
-                self._active[j] = cons[j]
-            lo, hi = -cfg.u_max - extra[j], cfg.u_max - extra[j]
+                    comp.preload(r_v[j], y_v[j], last[j] - e)
+                active[j] = cons[j]
+            lo, hi = -top - e, top - e
             v = comp.step(r_v[j], y_v[j], min(lo, hi), max(lo, hi))
-            u[j] = min(max(float(v + extra[j]), -cfg.u_max), cfg.u_max)
-            self.saturated[j] = comp.saturated or abs(v + extra[j]) > cfg.u_max
+            u[j] = min(max(float(v + e), -top), top)
+            self.saturated[j] = comp.saturated or abs(v + e) > top
         self._last_u = u
         self._primed = True
         if self.delay_periods:
