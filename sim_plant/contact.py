@@ -45,6 +45,10 @@ class Plane:
         """(depth [m], outward normal) of point x; depth <= 0 means no contact."""
         return float(-(x - self._p) @ self._n), self._n
 
+    def clearance(self, x: np.ndarray) -> float:
+        """Distance [m] of point x from the solid (<= 0 on or inside it)."""
+        return float((x - self._p) @ self._n)
+
 
 @dataclass
 class Box:
@@ -81,6 +85,11 @@ class Box:
         n_local[axis] = 1.0 if local[axis] >= 0 else -1.0
         depth = float(gaps[axis]) if np.all(gaps > 0) else -1.0
         return depth, self._r @ n_local
+
+    def clearance(self, x: np.ndarray) -> float:
+        """Distance [m] of point x from the box (0 on or inside it)."""
+        local = self._r.T @ (x - self._c)
+        return float(np.linalg.norm(np.maximum(np.abs(local) - self._h, 0.0)))
 
 
 @dataclass

@@ -19,7 +19,11 @@ Why this integrator.  The shaft springs put the joint-3 mode at 257 rad/s
   so the explicit damping stays inside c dt/m < 2 at 1e6 N/m;
 - Coulomb friction and stiction are stepped implicitly
   (:func:`transmission.coulomb_implicit`), so sticking is exact and
-  chatter-free at any step size.
+  chatter-free at any step size;
+- the tool tip is tested against the surfaces at every step only while it can
+  reach one within the control period (``REACH_MARGIN`` plus twice its travel at
+  the period's starting speed): farther away no step could touch, so skipping the
+  per-step kinematics changes no result.
 
 The rigid variant (motor locked to the link through N) adds the rotor
 inertia as Pinocchio ``armature`` (J_m N^2) and uses the same scheme.
@@ -33,6 +37,12 @@ from sim_plant.actuator_limit import delivered_torque
 from sim_plant.contact import ContactEnvironment, ContactState
 from sim_plant.transmission import (DriveArrays, coulomb_implicit, cogging,
                                     friction_level, motor_torque)
+
+REACH_MARGIN = 5e-3
+"""Clearance [m] beyond the tip's travel at its starting speed over one control period within which
+the tip is tested for contact at every internal step.  Covering it needs a tip acceleration of
+2 * 5 mm / (2 ms)^2 = 2500 m/s^2 beyond that speed: far above what the drives can give the arm
+(its contact transients happen while the tip is tested)."""
 
 
 class ArmCore:
@@ -105,6 +115,16 @@ class ArmCore:
         self.contact_state = st
         return jac.T @ st.force
 
+    def _may_touch(self, q: np.ndarray, v: np.ndarray, n_steps: int) -> bool:
+        """Can the tool tip reach a surface within n_steps?  Its clearance against its travel at the
+        current speed, doubled, plus ``REACH_MARGIN``."""
+        m, data = self.model, self.data
+        pin.forwardKinematics(m, data, q, v)
+        x = pin.updateFramePlacement(m, data, self.tip).translation
+        speed = np.linalg.norm(pin.getFrameVelocity(m, data, self.tip, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear)
+        reach = REACH_MARGIN + 2.0 * speed * n_steps * self.dt
+        return min(s.clearance(x) for s in self.contact.surfaces) <= reach
+
     # ------------------------------------------------------------------- step
     def step(self, u_volts: np.ndarray, n_steps: int) -> None:
         """Advance n_steps internal steps with amplifier inputs held (ZOH)."""
@@ -113,8 +133,11 @@ class ArmCore:
         q, v, thm, wm = self.q, self.v, self.thm, self.wm
         has_cog = bool(np.any(d.cog_a))
         self._cap = None
+        touch = self.contact is not None and self._may_touch(q, v, n_steps)
+        if self.contact is not None and not touch:
+            self.contact_state = ContactState()        # what every step's test would have found
         for _ in range(n_steps):
-            tau_c = self._contact_torque(q, v) if self.contact is not None else None
+            tau_c = self._contact_torque(q, v) if touch else None
             tau_del = delivered_torque(tau_cmd, wm if not self.rigid else d.n * v,
                                        d.tau_o, d.beta_o)
             if self.rigid:
