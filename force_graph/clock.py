@@ -103,6 +103,8 @@ class Timer:
         self.stats = TimerStats()
         self.cancelled = False
         self._next = None  # deadline, ns on the scheduling time base
+        self._override = None  # next_in(): the next deadline, set by the callback
+        self._firing = False
         self.reset()
 
     def _base_ns(self) -> int:
@@ -114,6 +116,16 @@ class Timer:
 
     def cancel(self) -> None:
         self.cancelled = True
+
+    def next_in(self, delay_s: float) -> None:
+        """The next deadline ``delay_s`` [s] from now instead of one period after the current one:
+        an event-timed loop (called from the callback) or a watchdog pushed back by each event
+        (called from elsewhere).  Later deadlines follow on the period from there."""
+        at = self._base_ns() + max(0, int(delay_s * NS))
+        if self._firing:
+            self._override = at
+        else:
+            self._next = at
 
     def restart(self) -> None:
         """Run again, first one period from now (a cancelled timer as a re-armable one-shot)."""
@@ -145,13 +157,21 @@ class Timer:
         start = self._base_ns()
         jitter = (start - self._next) / NS
         t0 = time.perf_counter()
+        self._firing = True
         try:
             self.callback()
         finally:
+            self._firing = False
             self.stats.record(jitter, time.perf_counter() - t0)
-            self._next += self.period_ns
-            now = self._base_ns()
-            if now >= self._next:  # whole periods missed: skip them, count them
-                missed = (now - self._next) // self.period_ns + 1
-                self.stats.overruns += int(missed)
-                self._next += int(missed) * self.period_ns
+            if self._override is not None:            # next_in(): the callback set the next deadline
+                self._next, self._override = self._override, None
+            else:
+                self._advance()
+
+    def _advance(self) -> None:
+        self._next += self.period_ns
+        now = self._base_ns()
+        if now >= self._next:  # whole periods missed: skip them, count them
+            missed = (now - self._next) // self.period_ns + 1
+            self.stats.overruns += int(missed)
+            self._next += int(missed) * self.period_ns

@@ -259,6 +259,18 @@ class Subscription:
         self.received += max(len(valid) - 1, 0)  # _decode counts the one it decodes
         return self._decode(*valid[-1]) if valid else None
 
+    def take_new(self) -> list:
+        """Polled subscription: every valid sample that arrived since the last call (decoded, oldest
+        first; malformed ones counted and dropped) -- what the reader's history kept of them."""
+        try:
+            samples = ddspy_take(*self._take_args)
+        except Exception:  # entity deleted during shutdown
+            return []
+        if isinstance(samples, int):
+            return []
+        items = (self._decode(data, info) for data, info in samples if info.valid_data)
+        return [m for m in items if m is not None]
+
     def _take_and_run(self) -> int:
         """Wait-set executor, spinning thread: take up to TAKE_BATCH samples and run the callback
         on each; returns the number of samples taken (valid or not)."""

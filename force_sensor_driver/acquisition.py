@@ -2,12 +2,13 @@
 the set's 8th transfer has arrived (Volpe & Khosla 1993 sec. 5.5: 416 Hz sets, clumped transfers).
 
 Pure logic behind the force_sensor_driver node.  The sensor clock is the node's clock since the
-first poll (realtime) or since the first true wrench's stamp (sim time).  Realtime: a set whose
-START has come samples the latest true wrench (sample-and-hold; older than ``timeout_ns`` ->
-``stale_input``).  Sim time: a set samples the wrench valid at its START by stamp (the latest with
-stamp <= START, from a short history); a set whose wrench has not arrived yet is deferred while the
-wrench stream is alive (a wrench arrived within ``defer_ns`` of wall time), else held from what
-there is.  Counted: ``deferred_sets``, ``deferral_expired``, ``wrench_out_of_order``.
+first poll (realtime) or since the first true wrench's stamp (sim time).  A set samples the true
+wrench valid at its START (sample-and-hold): the latest one, from a short history, with time <=
+START -- its DDS source time in realtime (when the plant wrote it: the wire's view, whatever its
+header stamp says), its header stamp under sim time; older than ``timeout_ns`` -> ``stale_input``.
+Sim time: a set whose wrench has not arrived yet is deferred while the wrench stream is alive (a
+wrench arrived within ``defer_ns`` of wall time), else held from what there is.  Realtime: sets
+are acquired when the node wakes for a delivery (``next_delivery_ns``), never deferred.  Counted: ``deferred_sets``, ``deferral_expired``, ``wrench_out_of_order``.
 Sim time pre-roll: the sensor was on before the run; its first ``preroll_sets`` sets are acquired
 before the first true wrench's stamp, from that first wrench (the arm at rest), so the start-up tare
 is done by plant time 0 and the wrench stream starts at the same plant time in every run.
@@ -20,7 +21,7 @@ import time
 import numpy as np
 
 HISTORY = 256
-"""Sim time: true wrenches kept by stamp (0.5 s of 500 Hz plant periods, far more than a set period)."""
+"""True wrenches kept by time (0.5 s of 500 Hz plant periods, far more than a set period)."""
 
 
 class Acquisition:
@@ -32,31 +33,30 @@ class Acquisition:
         self.timeout_ns, self.defer_ns, self.d = timeout_ns, defer_ns, diagnostics
         self.wrench, self.bad = None, "no_input"         # latest true wrench (6,) [N, N m] or why not
         self.rx_ns, self.wall_ns = 0, time.monotonic_ns()
-        self.history: collections.deque = collections.deque(maxlen=HISTORY)  # sim: (stamp_ns, w, bad)
+        self.history: collections.deque = collections.deque(maxlen=HISTORY)  # (time_ns, w, bad)
         self.t0_ns: int | None = None
         self.pending: collections.deque = collections.deque()
         self._deferred_seq = -1
 
-    def true_wrench(self, stamp_ns: int, now_ns: int, w, bad: str | None) -> bool:
-        """A true-wrench sample (``bad``: why it is unusable).  False if out of order (sim time)."""
+    def true_wrench(self, key_ns: int, now_ns: int, w, bad: str | None) -> bool:
+        """A true-wrench sample (``bad``: why it is unusable) keyed by its time: the header stamp
+        under sim time, the DDS source time (when it was written) in realtime.  False if out of order."""
         self.rx_ns, self.wall_ns = now_ns, time.monotonic_ns()
         self.wrench, self.bad = (None, bad) if bad else (w, None)
-        if not self.sim:
-            return True
-        if self.history and stamp_ns <= self.history[-1][0]:
-            self.d.count("wrench_out_of_order")           # duplicate or late: the stamp order rules
+        if self.history and key_ns <= self.history[-1][0]:
+            self.d.count("wrench_out_of_order")           # duplicate or late: the time order rules
             return False
-        self.history.append((stamp_ns, self.wrench, bad))
-        if self.t0_ns is None:                            # sensor clock: the first true wrench, less the pre-roll
-            self.first_ns, self.t0_ns = stamp_ns, stamp_ns - self.preroll_ns
+        self.history.append((key_ns, self.wrench, bad))
+        if self.sim and self.t0_ns is None:               # sensor clock: the first true wrench, less the pre-roll
+            self.first_ns, self.t0_ns = key_ns, key_ns - self.preroll_ns
         return True
 
     def _wrench_at(self, set_ns: int):
-        """Sim time: (wrench, bad) valid at set_ns (latest stamp <= set_ns), or None to defer."""
+        """(wrench, bad) valid at set_ns (the latest with time <= set_ns), or None to defer (sim time)."""
         h = self.history
         if self.first_ns is not None and set_ns < self.first_ns and h and h[0][0] == self.first_ns:
             return h[0][1], h[0][2]                       # pre-roll: the arm at rest before the run
-        if not h or h[-1][0] < set_ns:                    # the wrench for set_ns may still be on its way,
+        if self.sim and (not h or h[-1][0] < set_ns):     # the wrench for set_ns may still be on its way,
             if time.monotonic_ns() - self.wall_ns <= self.defer_ns:   # unless the stream stalled (wall
                 return None                                           # time: sim time may race ahead)
             self.d.count("deferral_expired")              # give up waiting: hold what there is
@@ -69,6 +69,13 @@ class Acquisition:
             return None, "stale_input"
         return w, bad
 
+    def next_delivery_ns(self) -> int | None:
+        """Node time [ns] when the next set's 8th transfer arrives (None before the sensor clock runs)."""
+        if self.t0_ns is None:
+            return None
+        t = self.pending[0][0].transfer_times_s[-1] if self.pending else self.stream.next_delivery()
+        return self.t0_ns + int(round(t * 1e9))
+
     def poll(self, now_ns: int) -> list:
         """Acquire every set whose START has come; return [(gauge set, bad, stamp_ns)] of the sets
         whose 8th transfer has arrived, oldest first."""
@@ -78,18 +85,15 @@ class Acquisition:
             self.t0_ns = now_ns
         t = (now_ns - self.t0_ns) * 1e-9
         while self.stream.next_stamp() <= t:              # acquire: the sensor clock does not wait
-            if self.sim:
-                held = self._wrench_at(self.t0_ns + int(round(self.stream.next_stamp() * 1e9)))
-                if held is None:
-                    if self._deferred_seq != self.stream.seq:
-                        self._deferred_seq = self.stream.seq
-                        self.d.count("deferred_sets")
-                    break
-                w, bad = held
-            else:
-                if self.wrench is not None and self.timeout_ns and now_ns - self.rx_ns > self.timeout_ns:
-                    self.wrench, self.bad = None, "stale_input"
-                w, bad = self.wrench, self.bad
+            held = self._wrench_at(self.t0_ns + int(round(self.stream.next_stamp() * 1e9)))
+            if held is None:                              # sim time: deferred
+                if self._deferred_seq != self.stream.seq:
+                    self._deferred_seq = self.stream.seq
+                    self.d.count("deferred_sets")
+                break
+            w, bad = held
+            if not self.sim:
+                self.bad = bad                            # realtime: what the newest set sampled
             gset = self.stream.acquire(np.zeros(6) if bad else w)
             self.pending.extend((s, bad) for s in self.faults.apply(gset))
         out = []

@@ -261,6 +261,10 @@ class LordStream:
         """Acquisition time of the next set, s (sensor clock)."""
         return float(self._next[0][0])
 
+    def next_delivery(self) -> float:
+        """Arrival of the next set's 8th transfer, s (sensor clock): when the driver can have it."""
+        return float(self._next[1][0][-1])
+
     def bias_counts(self, t_s: float) -> np.ndarray:
         """Current gauge offsets (8,), counts, at time ``t_s`` (no random walk step)."""
         return self._bias0 + self._drift * (t_s - self._t0) + self._walk

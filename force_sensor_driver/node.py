@@ -27,6 +27,7 @@ from robot_models.wrist_frames import WristFrames
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"))
 WRENCH_DEPTH = 100  # reader depth of /sim/wrench: a busy spin must not lose a stamp (sim time)
+MAX_WAKE_GAP = 0.02  # realtime: longest sleep between deliveries [s] (8 set periods)
 SIM_DEFER_TIMEOUT = 0.5  # sim time: a set waits for its wrench while one arrived within this wall time [s]
 
 
@@ -52,8 +53,11 @@ class ForceSensorDriver(Node):
                                                 qos.SENSOR_DATA)
         self.wrench_pub = self.create_publisher("geometry_msgs/msg/WrenchStamped", "/ft_sensor/wrench",
                                                 qos.SENSOR_DATA)
-        self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", self.on_wrench,
-                                 qos.DEFAULT.replace(depth=WRENCH_DEPTH))
+        # sim time: each true wrench as it comes (a deferred set may wait for it); realtime: taken when
+        # the node wakes for a delivery, each keyed by its DDS source time
+        self.wrenches = self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", *(
+            (self.on_wrench, qos.DEFAULT.replace(depth=WRENCH_DEPTH)) if self.clock.sim else
+            (None, qos.DEFAULT.replace(depth=WRENCH_DEPTH))), polled=not self.clock.sim)
         # system time: the newest joint state is taken when sets are delivered (no decode and no
         # forward kinematics per 500 Hz state); sim time: every state, poses by stamp
         self.states = self.create_subscription("sensor_msgs/msg/JointState", "/joint_states", *(
@@ -61,7 +65,7 @@ class ForceSensorDriver(Node):
             polled=not self.clock.sim)
         self.create_subscription("std_msgs/msg/Empty", "~/tare", lambda _msg: self.request_tare())
         add_trigger(self, "~/tare", self.request_tare)            # std_srvs/Trigger, same rules as the topic
-        self.create_timer(p.poll_period, self.tick)
+        self.loop = self.create_timer(p.poll_period, self.tick)   # realtime: then at each delivery
         self.create_timer(p.diagnostics_period, self.update_status)
         self.diagnostics.start(p.diagnostics_period)
         self.diagnostics.values.update(set_rate_hz=str(cfg.set_rate_hz), output_frame=p.output_frame,
@@ -78,7 +82,8 @@ class ForceSensorDriver(Node):
         if bad:
             self.diagnostics.count(f"{bad}_msgs")
             self.get_logger().warn(f"/sim/wrench rejected: {bad} (frame_id {msg.header.frame_id!r})", throttle_s=2.0)
-        if self.acq.true_wrench(stamp_to_ns(msg.header.stamp), self.now_ns(), w, bad) and self.acq.sim:
+        key = stamp_to_ns(msg.header.stamp) if self.acq.sim else int(msg.sample_info.source_timestamp)
+        if self.acq.true_wrench(key, self.now_ns(), w, bad) and self.acq.sim:
             self.tick()                                   # a deferred set may be waiting for exactly this wrench
 
     def on_joint_state(self, msg) -> None:
@@ -110,6 +115,9 @@ class ForceSensorDriver(Node):
 
     def tick(self) -> None:
         c0 = time.thread_time_ns()
+        if not self.acq.sim:
+            for msg in self.wrenches.take_new():          # the true wrenches since the last look
+                self.on_wrench(msg)
         sets = self.acq.poll(self.now_ns())
         if self.gate is not None:                  # sim time: each set with the pose of its stamp
             sets = self.gate.sets(sets)
@@ -125,6 +133,9 @@ class ForceSensorDriver(Node):
                     self.on_joint_state(js)
             for gset, bad, stamp_ns in sets:
                 self.deliver(gset, bad, stamp_ns)
+            due = self.acq.next_delivery_ns()             # wake when the next set's 8th transfer is in
+            if due is not None:                           # (a clock step never parks the sensor for long)
+                self.loop.next_in(min((due - self.now_ns()) * 1e-9, MAX_WAKE_GAP))
         if sets:
             self.cpu_ns += time.thread_time_ns() - c0
             self.cpu_sets += len(sets)

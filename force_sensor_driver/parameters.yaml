@@ -20,5 +20,5 @@ gap_invalidates: {type: bool, default: false, description: "also drop the first 
 fault_drop: {type: float, default: 0.0, range: [0.0, 1.0], description: "probability a set is lost in transport"}
 fault_duplicate: {type: float, default: 0.0, range: [0.0, 1.0], description: "probability a set arrives twice"}
 input_timeout: {type: float, default: 0.1, unit: s, range: [0.0, 10.0], description: "older true wrench is invalid (0: never)"}
-poll_period: {type: float, default: 0.001, unit: s, range: [0.0001, 0.1], description: "sensor-clock polling period"}
+poll_period: {type: float, default: 0.001, unit: s, range: [0.0001, 0.1], description: "sim time: how often the sensor clock is looked at; realtime: the first look (then the node wakes at each set's 8th transfer)"}
 diagnostics_period: {type: float, default: 1.0, unit: s, range: [0.05, 60.0], description: "/diagnostics period"}

@@ -3,8 +3,8 @@
 In: joint_torque_command (gamma_d [N m], one writer), joint_torque_sensors/raw (V_s [V], gamma = V_s/g_s,
 eq 18), joint_states (motor speed for friction comp).  Out: actuator_command (U [V], eq 17, stamped with
 the sensor sample it answers).  realtime: each sensor sample runs the law once as it arrives (the
-sample is the servo's clock, as an ADC's conversion interrupt is; the timer at ``rate`` only
-watches for a silent sensor); lockstep: one command per sensor sample t_k once its joint state and
+sample is the servo's clock, as an ADC's conversion interrupt is; a timer only watches for a silent
+sensor, first sensor_timeout after the last sample); lockstep: one command per sensor sample t_k once its joint state and
 a command stamped >= t_k are in.  Watchdog
 (times in plant time, lockstep, or the node's clock): a command older than command_timeout periods
 -> robot puma560 (stale_command_action auto / gravity_hold): blend over ramp_time from the last good
@@ -39,7 +39,8 @@ from torque_servo.limits import CommandLimiter
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=CHECKS)
 WATCHDOG_LOOK_S = 0.004
-"""Realtime: how often the sensor watchdog looks for a silent sensor [s] (sensor_timeout >= 10 ms)."""
+"""Realtime: how often the sensor watchdog looks while the sensor is silent [s] (each sample pushes
+its first look to sensor_timeout after it, >= 10 ms: no wake-up while samples flow)."""
 
 
 class TorqueServoNode(TorqueCommandInput, Node):
@@ -103,6 +104,7 @@ class TorqueServoNode(TorqueCommandInput, Node):
             now, tau_m = self.now(), volts / self.g_s
             self.wd.sensor_received(now)
             self._last = (stamp, tau_m, now)
+            self.loop.next_in(self.wd.config.sensor_timeout_s)    # the watchdog looks only at a silence
             self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), src)
 
     def _on_states(self, msg) -> None:
@@ -138,8 +140,8 @@ class TorqueServoNode(TorqueCommandInput, Node):
             self.lockstep.poll(timeouts=True)
             return
         now = self.now()
+        self._poll_states()                               # (no samples: nothing else takes them)
         if self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
-            self._poll_states()
             stamp, tau_m, _ = self._last                   # no sample for sensor_timeout: the watchdog ramps
             self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), None)
 

@@ -175,6 +175,28 @@ def test_a_cancelled_timer_restarts_as_a_one_shot_one_period_from_now():
     assert tm.due()
 
 
+def test_next_in_sets_the_next_deadline_from_the_callback_or_from_outside():
+    clock = SimClock()
+    clock.set_ns(1_000_000_000)
+    tm = Timer(0.010, lambda: tm.next_in(0.003), clock)        # an event-timed loop
+    clock.set_ns(1_010_000_000)
+    tm.fire()
+    assert tm._next == 1_013_000_000 and tm.stats.overruns == 0
+    tm.callback = lambda: None
+    clock.set_ns(1_013_000_000)
+    tm.fire()
+    assert tm._next == 1_023_000_000                           # then on the period from there
+    tm.next_in(0.050)                                          # a watchdog pushed back from outside
+    assert tm._next == 1_063_000_000
+    clock.set_ns(1_062_000_000)
+    assert not tm.due()
+    tm.callback = lambda: 1 / 0
+    clock.set_ns(1_063_000_000)
+    with pytest.raises(ZeroDivisionError):                     # a failing callback is not swallowed
+        tm.fire()
+    assert tm._next == 1_073_000_000
+
+
 def test_sim_clock_wait_until():
     clock = SimClock()
     threading.Timer(0.05, lambda: clock.set_ns(5)).start()
