@@ -138,7 +138,7 @@ class SimPlantNode(RealtimeStepping, Node):
         self.authority.check_writers()
         wall = time.monotonic() - self._t_wall0 if self._t_wall0 is not None else 0.0
         report(self.diagnostics, self.mode, self.k * self.period, wall, self._busy, self.joints,
-               self.plant.limit_hits)
+               self.plant.limit_hits, getattr(self, "period_timer", None))
 
 
 def main(argv=None) -> int:

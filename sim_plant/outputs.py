@@ -33,13 +33,17 @@ def state_publishers(node, arm: bool, lockstep: bool = False) -> SimpleNamespace
         contact=node.create_publisher("force_graph_msgs/msg/ContactState", "sim/contact", q) if arm else None)
 
 
-def report(d, mode: str, sim_s: float, wall_s: float, busy_s: float, joints, limit_hits) -> None:
+def report(d, mode: str, sim_s: float, wall_s: float, busy_s: float, joints, limit_hits, timer=None) -> None:
     """/diagnostics values: real-time factor (plant time / wall time since stepping began), step load,
-    joint-stop hits per joint, and the status (refused commands, zero-volt periods)."""
+    joint-stop hits per joint, realtime: the period tick's lateness (p99 and max over its last 4096
+    ticks [s]), and the status (refused commands, zero-volt periods)."""
     d.values.update(mode=mode, sim_time=f"{sim_s:.6f}",
                     real_time_factor=f"{sim_s / wall_s:.4f}" if wall_s > 0 else "0",
                     step_load=f"{busy_s / wall_s:.4f}" if wall_s > 0 else "0",
                     **{f"limit_hits.{n}": str(int(h)) for n, h in zip(joints.names, limit_hits)})
+    if timer is not None:
+        s = timer.stats.summary()
+        d.values.update(tick_late_p99_s=f"{s['jitter_p99_s']:.3e}", tick_late_max_s=f"{s['jitter_max_s']:.3e}")
     bad, timeouts = joints.rejected(), d.counters["lockstep_timeouts"] + d.counters["stale_command_periods"]
     d.status(1 if bad or timeouts else 0, f"{bad} rejected commands, {timeouts} zero-volt periods"
              if bad or timeouts else "ok")

@@ -25,7 +25,7 @@ class RealtimeStepping:
         if self.scheduling != scheduling.NORMAL:
             scheduling.freeze_heap()               # once per process: the first spin then skips it
         self._start()
-        self.create_timer(self.period, self._tick)
+        self.period_timer = self.create_timer(self.period, self._tick)
         self._wait_s, self._wait_until, self._wait_timer = answer_wait * self.period, None, None
         if answer_wait > 0:
             self._wait_timer = self.create_timer(self._wait_s / WAIT_LOOKS, self._look_again)
@@ -85,4 +85,8 @@ class RealtimeStepping:
         u = self._latest[1] if fresh else self._zero
         for _ in range(lag):
             self._advance(u)
+        # the next tick when the next period falls due -- at once if stepping ran past it: a timer
+        # that skipped the passed deadline would make the next tick step two periods, which runs
+        # past the next deadline again (a cascade of double steps, each one a deadline miss)
+        self.period_timer.next_in(self._anchor + (self.k + 1) * self.period - time.monotonic())
 
