@@ -32,3 +32,13 @@ def test_graph_rates_produces_its_table(domain_id, tmp_path):
         assert all(re.fullmatch(NUM, x) for x in by_quantity[quantity][3:6]), by_quantity[quantity]
     assert re.fullmatch(r"\d+", by_quantity["recorder: messages lost"][3]), by_quantity["recorder: messages lost"]
     assert (out / "graph_rates.md").read_text().strip() == proc.stdout.strip()
+
+
+def test_host_stalls_produces_its_table():
+    proc = subprocess.run([sys.executable, str(ROOT / "bench" / "host_stalls.py"), "--seconds", "0.5"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    row = [c.strip() for c in proc.stdout.strip().splitlines()[-1].strip("|").split("|")]
+    assert row[0] == "250" and all(re.fullmatch(NUM, x) for x in row[1:]), row
+    assert float(row[1]) <= float(row[2]) <= float(row[3]), row               # p50 <= p99 <= max
+    assert "SCHED_FIFO 70" in proc.stdout or "refused" in proc.stdout, proc.stdout
