@@ -4,8 +4,8 @@ In: joint_torque_command (gamma_d [N m], one writer), joint_torque_sensors/raw (
 eq 18), joint_states (motor speed for friction comp).  Out: actuator_command (U [V], eq 17, stamped with
 the sensor sample it answers).  realtime: each sensor sample runs the law once as it arrives (the
 sample is the servo's clock, as an ADC's conversion interrupt is; a timer only watches for a silent
-sensor, first sensor_timeout after the last sample); lockstep: one command per sensor sample t_k once its joint state and
-a command stamped >= t_k are in.  Watchdog
+sensor, first sensor_timeout after the last sample); lockstep: one command per sensor sample t_k
+once its joint state and a command stamped >= t_k are in.  Watchdog
 (times in plant time, lockstep, or the node's clock): a command older than command_timeout periods
 -> robot puma560 (stale_command_action auto / gravity_hold): blend over ramp_time from the last good
 command to the safe hold g(q) - D q_dot (robot data + tool, D = hold_damping) and hold it until a
