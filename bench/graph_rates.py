@@ -1,7 +1,10 @@
 """The whole graph in realtime: does every loop hold its rate, and where do the microseconds go?
 
     .venv/bin/python bench/graph_rates.py [--seconds 10] [--presets paper modern] [--no-recorder]
-                                          [--no-baselines] [--out DIR]
+                                          [--no-baselines] [--fifo] [--out DIR]
+
+``--fifo``: every node at ``fgraph up``'s SCHED_FIFO priority (plant and servo 60, ...), as the
+realtime graph runs; without it, the normal scheduler.
 
 Per preset it starts sim_plant (PUMA 560, realtime), force_sensor_driver, torque_servo
 (robot:=puma560), dynamics_coefficients, opspace_controller and ``fgraph bag record`` of the
@@ -44,6 +47,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from force_graph import progress, qos  # noqa: E402
+from force_graph.bringup import REALTIME  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
 
@@ -98,7 +102,8 @@ def _first_after(t: np.ndarray, after: np.ndarray) -> np.ndarray:
     return out
 
 
-def measure(domain: int, preset: str, seconds: float, settle: float, recorder: bool, out: Path) -> dict:
+def measure(domain: int, preset: str, seconds: float, settle: float, recorder: bool, out: Path,
+            fifo: bool = False) -> dict:
     pr = PRESETS[preset]
     sensor_preset, sensor_rate = pr["sensor"]
     times = {topic: [] for topic in TYPES}
@@ -135,15 +140,20 @@ def measure(domain: int, preset: str, seconds: float, settle: float, recorder: b
                 import shutil
                 shutil.rmtree(bag)
             rec = g.start_command(fgraph_argv("bag", "record", "-o", str(bag), *RECORDED), "recorder")
+        prio = lambda n: {"realtime_priority": REALTIME[n]["realtime_priority"]} if fifo else {}
         procs = {
             "torque_servo": g.start("torque_servo", params={"mode": "realtime", "robot": "puma560", "joints": JOINTS,
-                                                            "rate": pr["servo"], "diagnostics_period": 1.0}),
+                                                            "rate": pr["servo"], "diagnostics_period": 1.0,
+                                                            **prio("torque_servo")}),
             "force_sensor_driver": g.start("force_sensor_driver", params={"preset": sensor_preset,
-                                                                          "set_rate": sensor_rate}),
+                                                                          "set_rate": sensor_rate,
+                                                                          **prio("force_sensor_driver")}),
             "dynamics_coefficients": g.start("dynamics_coefficients", params={"mode": "realtime",
-                                                                              "rate": pr["coefficients"]}),
+                                                                              "rate": pr["coefficients"],
+                                                                              **prio("dynamics_coefficients")}),
             "opspace_controller": g.start("opspace_controller", params={"mode": "realtime", "rate": pr["opspace"],
-                                                                        "coefficients_rate": pr["coefficients"]}),
+                                                                        "coefficients_rate": pr["coefficients"],
+                                                                        **prio("opspace_controller")}),
         }
         g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=1, timeout=60)
         g.wait_for_topic("/dynamics/coefficients", publishers=1, subscribers=1, timeout=60)
@@ -152,7 +162,7 @@ def measure(domain: int, preset: str, seconds: float, settle: float, recorder: b
         if rec:  # every recorded topic but /joint_states has its writer now
             g.wait(lambda: subscribed() >= len(RECORDED) - 1, 60, "the recorder's subscriptions")
         procs["sim_plant"] = g.start("sim_plant", params={"mode": "realtime", "control_period": 1.0 / pr["plant"],
-                                                          "diagnostics_period": 1.0})
+                                                          "diagnostics_period": 1.0, **prio("sim_plant")})
         probe.spin(until=lambda: probe.subscriptions[0].received > 50, timeout=60)
         if rec:
             g.wait(lambda: subscribed() >= len(RECORDED), 60, "the recorder's /joint_states subscription")
@@ -245,6 +255,8 @@ def main() -> int:
     ap.add_argument("--presets", nargs="+", choices=sorted(PRESETS), default=["paper", "modern"])
     ap.add_argument("--no-recorder", action="store_true", help="without fgraph bag record")
     ap.add_argument("--no-baselines", action="store_true", help="skip the hop / UDP / ddsperf baselines")
+    ap.add_argument("--fifo", action="store_true", help="each node at fgraph up's SCHED_FIFO priority "
+                    "(force_graph.bringup.REALTIME; refused without the privilege, as the nodes' warnings say)")
     ap.add_argument("--out", type=Path, default=Path("out/bench/graph_rates"), help="output directory")
     args = ap.parse_args()
     out = args.out
@@ -256,7 +268,7 @@ def main() -> int:
         bar.update()  # an update past the total (--no-baselines) only clamps
         results = []
         for p in args.presets:
-            results.append(measure(domain, p, args.seconds, args.settle, not args.no_recorder, out))
+            results.append(measure(domain, p, args.seconds, args.settle, not args.no_recorder, out, args.fifo))
             bar.update()
     text = table(results, base, command)
     print(text, flush=True)

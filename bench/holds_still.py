@@ -10,7 +10,8 @@ deviation) of the joint torque the opspace servo commands [N m] per shoulder joi
 drift of the tool position [mm] and orientation [deg] from the first state, and per joint the
 share of ActuatorCommand voltages at the amplifier limit (a loop in a saturated limit cycle).
 Then the counters the nodes report (plant zero-volt periods, servo watchdog trips, joint-stop
-hits, realtime deadline misses) and the graph's sample -> command latencies.  A still arm:
+hits, realtime deadline misses), the graph's sample -> command latencies and each node's CPU share
+of one core over the middle of the run.  A still arm:
 torque spread well under 1 N m (lockstep: about 0.2), drift of a few mm, no joint at the limit.
 Never asserts; prints one table and writes it to ``--out`` (default ``out/bench/holds_still``).
 Domain $ROS_DOMAIN_ID, else 100 + pid % 50.
@@ -22,6 +23,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +35,33 @@ from force_graph.launch import fgraph_argv
 U_LIMIT = 10.0  # amplifier rated input [V] (robot data: every PUMA drive)
 
 
-def record(seconds: float, mode: str, config: str | None, delay: int, folder: Path, domain: int) -> None:
+NAMES = {"sim_plant.node": "sim_plant", "torque_servo.node": "torque_servo", "opspace_controller.node":
+         "opspace_controller", "opspace_controller.dynamics_node": "dynamics_coefficients",
+         "force_sensor_driver.node": "force_sensor_driver"}
+CLK = os.sysconf("SC_CLK_TCK")
+
+
+def _children_cpu(parent: int) -> dict[str, float]:
+    """CPU time [s] (user + system, /proc) of each node process ``fgraph up`` started, by node name
+    (the recorder as 'recorder')."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        try:
+            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            if not entry.name.isdigit() or int(stat[1]) != parent:
+                continue
+            cmd = (entry / "cmdline").read_bytes().decode(errors="replace")
+        except (OSError, ValueError, IndexError):
+            continue
+        name = next((n for mod, n in NAMES.items() if f"from {mod} import" in cmd),
+                    "recorder" if "record" in cmd else None)
+        if name:
+            out[name] = (int(stat[11]) + int(stat[12])) / CLK
+    return out
+
+
+def record(seconds: float, mode: str, config: str | None, delay: int, folder: Path, domain: int) -> dict:
+    """Run the graph, recorded; returns each node's CPU share of one core over the middle of the run."""
     argv = fgraph_argv() + ["up", "--mode", mode, "--duration", str(seconds), "--record", str(folder)]
     if delay:                                  # the given config plus sim_plant's lockstep_delay
         data = (yaml.safe_load(Path(config).read_text()) or {}) if config else {}
@@ -42,7 +70,18 @@ def record(seconds: float, mode: str, config: str | None, delay: int, folder: Pa
         Path(config).write_text(yaml.safe_dump(data))
     argv += ["--config", config] if config else []
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    subprocess.run(argv, env=env, check=True, stdout=subprocess.DEVNULL)
+    up, samples = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL), []
+    while up.poll() is None:
+        cpu = _children_cpu(up.pid)
+        if len(cpu) >= len(NAMES):
+            samples.append((time.monotonic(), cpu))
+        time.sleep(0.5)                                  # a sampling interval, not a wait for a state
+    if up.returncode:
+        raise subprocess.CalledProcessError(up.returncode, argv)
+    if len(samples) < 5:
+        return {}
+    (t0, a), (t1, b) = samples[len(samples) // 5], samples[-2]
+    return {n: (b[n] - a[n]) / (t1 - t0) for n in a if n in b}
 
 
 def judge(folder: Path) -> tuple[list[list[str]], dict]:
@@ -88,7 +127,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "bag"
         print(f"fgraph up --mode {a.mode} for {a.seconds:g} s, recording ...", flush=True)
-        record(a.seconds, a.mode, a.config, a.delay, folder, domain)
+        cpu = record(a.seconds, a.mode, a.config, a.delay, folder, domain)
         rows, d = judge(folder)
     head = ["plant time [s]", "tau1 std [N m]", "tau2 std", "tau3 std", "tool drift [mm]", "tilt [deg]",
             "commands at +-10 V, per joint"]
@@ -106,7 +145,10 @@ def main(argv=None) -> int:
               f"torque_servo: {ts.get('rate_achieved_hz', '?')} Hz, watchdog trips {ts.get('watchdog_trips', '?')}, "
               f"sample -> command p50 / p99 {ts.get('latency_p50_s', '?')} / {ts.get('latency_p99_s', '?')} s",
               f"opspace_controller: {op.get('rate_achieved_hz', '?')} Hz, holds {op.get('holds', '?')}, "
-              f"state -> command p50 / p99 {op.get('latency_p50_s', '?')} / {op.get('latency_p99_s', '?')} s"]
+              f"state -> command p50 / p99 {op.get('latency_p50_s', '?')} / {op.get('latency_p99_s', '?')} s",
+              "CPU, share of one core (/proc, middle of the run): " + (", ".join(
+                  f"{n} {100 * c:.0f} %" for n, c in sorted(cpu.items())) + "; nodes "
+                  f"{100 * sum(c for n, c in cpu.items() if n != 'recorder'):.0f} %" if cpu else "not sampled")]
     text = "\n".join(lines)
     print(text)
     a.out.mkdir(parents=True, exist_ok=True)
