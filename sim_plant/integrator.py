@@ -123,7 +123,8 @@ class ArmCore:
         x = pin.updateFramePlacement(m, data, self.tip).translation
         speed = np.linalg.norm(pin.getFrameVelocity(m, data, self.tip, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear)
         reach = REACH_MARGIN + 2.0 * speed * n_steps * self.dt
-        return min(s.clearance(x) for s in self.contact.surfaces) <= reach
+        # a surface without a clearance (only a penetration) is always within reach
+        return min(s.clearance(x) if hasattr(s, "clearance") else 0.0 for s in self.contact.surfaces) <= reach
 
     # ------------------------------------------------------------------- step
     def step(self, u_volts: np.ndarray, n_steps: int) -> None:

@@ -70,6 +70,9 @@ class _Everywhere:
     def penetration(self, x):
         return 1.0, np.array([0.0, 0.0, 1.0])
 
+    def clearance(self, x) -> float:
+        return 0.0                                    # always within reach: tested at every step
+
 
 class TipForcing(ContactEnvironment):
     """Prescribed tool-tip force F(t, x) [N, base_link axes] instead of a contact.

@@ -57,11 +57,13 @@ def test_per_joint_law_equals_one_law_per_joint_and_refuses_bad_input():
     law = fa.PerJointServoLaw(cfgs, bumpless_start=False)
     singles = [TorqueServoLaw(c, 1) for c in cfgs]
     rng = np.random.default_rng(1)
-    for _ in range(20):
-        tau_d, tau_m, w = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
-        u = law(tau_d, tau_m, None, w)
-        ref = [s([tau_d[j]], [tau_m[j]], [False], [w[j]])[0] for j, s in enumerate(singles)]
-        np.testing.assert_allclose(u, ref)
+    for k in range(400):                  # free and constrained spells (bumpless switches), moving and at rest
+        tau_d, tau_m = rng.normal(size=6) * 20, rng.normal(size=6) * 20
+        cons = rng.random(6) < (0.5 if (k // 50) % 2 else 0.02)
+        w = rng.normal(size=6) * rng.choice([0.0, 0.1, 2.0])
+        u = law(tau_d, tau_m, cons, w)
+        ref = np.array([s([tau_d[j]], [tau_m[j]], [cons[j]], [w[j]])[0] for j, s in enumerate(singles)])
+        assert u.tobytes() == ref.tobytes(), (k, u, ref)            # bit for bit: elementwise arithmetic
     with pytest.raises(ValueError):
         law(np.zeros(5), np.zeros(6))
     with pytest.raises(ValueError):
