@@ -8,7 +8,9 @@ START -- its DDS source time in realtime (when the plant wrote it: the wire's vi
 header stamp says), its header stamp under sim time; older than ``timeout_ns`` -> ``stale_input``.
 Sim time: a set whose wrench has not arrived yet is deferred while the wrench stream is alive (a
 wrench arrived within ``defer_ns`` of wall time), else held from what there is.  Realtime: sets
-are acquired when the node wakes for a delivery (``next_delivery_ns``), never deferred.
+are acquired when the node wakes for a delivery (``next_delivery_ns``), never deferred; the source
+time is the writer's clock, which must agree with the driver's within ``timeout_ns`` (as the realtime
+graph's stamps assume everywhere: plant time is the system clock).
 Counted: ``deferred_sets``, ``deferral_expired``, ``wrench_out_of_order``.
 Sim time pre-roll: the sensor was on before the run; its first ``preroll_sets`` sets are acquired
 before the first true wrench's stamp, from that first wrench (the arm at rest), so the start-up tare
