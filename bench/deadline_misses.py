@@ -18,12 +18,36 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from force_graph import dds_config, progress
-from force_graph.launch import fgraph_argv, node_cpu_seconds
+from force_graph.launch import fgraph_argv
 from force_graph.node import Node
+
+MODULES = {"sim_plant.node": "sim_plant", "torque_servo.node": "torque_servo",
+           "opspace_controller.node": "opspace_controller", "force_sensor_driver.node": "force_sensor_driver",
+           "opspace_controller.dynamics_node": "dynamics_coefficients"}
+CLK = os.sysconf("SC_CLK_TCK")
+
+
+def node_cpu(parent: int) -> dict[str, float]:
+    """CPU time [s] (user + system) of each node process started by ``parent``, by node name."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        try:
+            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            if not entry.name.isdigit() or int(stat[1]) != parent:
+                continue
+            cmd = (entry / "cmdline").read_bytes().decode(errors="replace")
+        except (OSError, ValueError, IndexError):
+            continue
+        for mod, name in MODULES.items():
+            if f"from {mod} import" in cmd:
+                out[name] = (int(stat[11]) + int(stat[12])) / CLK
+    return out
+
 
 def one_run(domain: int, warm_up: int, periods: int, extra: list[str]) -> dict:
     up = subprocess.Popen(fgraph_argv("up", "--duration", str(int(10 + (warm_up + periods) * 0.002 * 2)), *extra),
@@ -39,10 +63,9 @@ def one_run(domain: int, warm_up: int, periods: int, extra: list[str]) -> dict:
             probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", on_diag)
             steps = lambda: int(diag.get("/sim_plant", {}).get("steps", 0))
             probe.spin(until=lambda: steps() >= warm_up, timeout=90)
-            a, i0 = {k: dict(v) for k, v in diag.items()}, len(seconds) - 1
-            c0, t0 = node_cpu_seconds(up.pid), time.monotonic()
+            a, i0, c0, t0 = {k: dict(v) for k, v in diag.items()}, len(seconds) - 1, node_cpu(up.pid), time.monotonic()
             probe.spin(until=lambda: steps() >= int(a["/sim_plant"]["steps"]) + periods, timeout=periods * 0.004 + 30)
-            b, c1, t1 = {k: dict(v) for k, v in diag.items()}, node_cpu_seconds(up.pid), time.monotonic()
+            b, c1, t1 = {k: dict(v) for k, v in diag.items()}, node_cpu(up.pid), time.monotonic()
     finally:
         up.send_signal(signal.SIGINT)
         up.communicate(timeout=60)
@@ -71,7 +94,7 @@ def main(argv=None) -> int:
     print(f"command: python bench/deadline_misses.py --runs {a.runs} --warm-up {a.warm_up} --periods {a.periods} "
           f"--preset {a.preset}{' --config ' + a.config if a.config else ''}; {rows[0]['scheduling']}; "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    names = sorted(rows[0]["cpu"])
+    names = sorted(MODULES.values())
     print("| run | misses | share | median second | worst second | zero-volt | trips | CPU [% of a core]: "
           + ", ".join(names) + " | nodes |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -30,9 +30,34 @@ import numpy as np
 import yaml
 
 from force_graph.bag.reader import read
-from force_graph.launch import fgraph_argv, node_cpu_seconds
+from force_graph.launch import fgraph_argv
 
 U_LIMIT = 10.0  # amplifier rated input [V] (robot data: every PUMA drive)
+
+
+NAMES = {"sim_plant.node": "sim_plant", "torque_servo.node": "torque_servo", "opspace_controller.node":
+         "opspace_controller", "opspace_controller.dynamics_node": "dynamics_coefficients",
+         "force_sensor_driver.node": "force_sensor_driver"}
+CLK = os.sysconf("SC_CLK_TCK")
+
+
+def _children_cpu(parent: int) -> dict[str, float]:
+    """CPU time [s] (user + system, /proc) of each node process ``fgraph up`` started, by node name
+    (the recorder as 'recorder')."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        try:
+            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            if not entry.name.isdigit() or int(stat[1]) != parent:
+                continue
+            cmd = (entry / "cmdline").read_bytes().decode(errors="replace")
+        except (OSError, ValueError, IndexError):
+            continue
+        name = next((n for mod, n in NAMES.items() if f"from {mod} import" in cmd),
+                    "recorder" if "record" in cmd else None)
+        if name:
+            out[name] = (int(stat[11]) + int(stat[12])) / CLK
+    return out
 
 
 def record(seconds: float, mode: str, config: str | None, delay: int, folder: Path, domain: int) -> dict:
@@ -47,13 +72,10 @@ def record(seconds: float, mode: str, config: str | None, delay: int, folder: Pa
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     up, samples = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL), []
     while up.poll() is None:
-        cpu = node_cpu_seconds(up.pid)
-        if len(cpu) >= 5:                                # every node of the graph is up
+        cpu = _children_cpu(up.pid)
+        if len(cpu) >= len(NAMES):
             samples.append((time.monotonic(), cpu))
-        try:
-            up.wait(timeout=0.5)                         # the run's end, or the next CPU sample
-        except subprocess.TimeoutExpired:
-            pass
+        time.sleep(0.5)                                  # a sampling interval, not a wait for a state
     if up.returncode:
         raise subprocess.CalledProcessError(up.returncode, argv)
     if len(samples) < 5:

@@ -22,7 +22,6 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable
 
 import yaml
@@ -81,25 +80,6 @@ def node_argv(executable: str, params: dict | None = None, remaps: dict | None =
     if params_file:
         ros += ["--params-file", str(params_file)]
     return argv + (["--ros-args"] + ros if ros else [])
-
-
-def node_cpu_seconds(parent_pid: int) -> dict[str, float]:
-    """CPU time [s] (user + system, /proc) of each registered node process that ``parent_pid``
-    started with ``node_argv`` (e.g. ``fgraph up``), by executable name; Linux only."""
-    marks = {name: "from {} import {} as m".format(*target.split(":")) for name, target in registry.NODES.items()}
-    clk, out = os.sysconf("SC_CLK_TCK"), {}
-    for entry in Path("/proc").iterdir():
-        try:
-            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            if not entry.name.isdigit() or int(stat[1]) != parent_pid:
-                continue
-            cmd = (entry / "cmdline").read_bytes().decode(errors="replace")
-        except (OSError, ValueError, IndexError):
-            continue                                   # gone meanwhile, or not a process
-        for name, mark in marks.items():
-            if mark in cmd:
-                out[name] = (int(stat[11]) + int(stat[12])) / clk
-    return out
 
 
 class Graph:

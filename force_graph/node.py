@@ -179,7 +179,6 @@ class Subscription:
         self.raw = raw
         self.inline = inline
         self.polled = polled  # no callback: the owner calls take_latest() when it wants a value
-        self.on_poll: Callable | None = None  # Node.create_input: what poll() hands the samples to
         self.received = 0
         self.malformed = 0
         self.deadline_missed = 0
@@ -259,14 +258,6 @@ class Subscription:
         valid = [] if isinstance(samples, int) else [s for s in samples if s[1].valid_data]
         self.received += max(len(valid) - 1, 0)  # _decode counts the one it decodes
         return self._decode(*valid[-1]) if valid else None
-
-    def poll(self, newest_only: bool = True) -> int:
-        """A polled input (``Node.create_input``): hand the newest sample that arrived since the last
-        look -- or every one, oldest first -- to its callback; returns how many it handed over."""
-        items = [m for m in ([self.take_latest()] if newest_only else self.take_new()) if m is not None]
-        for m in items:
-            self.node._run_callback(self.on_poll, m)
-        return len(items)
 
     def take_new(self) -> list:
         """Polled subscription: every valid sample that arrived since the last call (decoded, oldest
@@ -422,17 +413,6 @@ class Node:
                            on_deadline_missed=on_deadline_missed, polled=polled)
         self.subscriptions.append(sub)
         self._announce()
-        return sub
-
-    def create_input(self, msg_type, topic: str, callback: Callable, qos: qos_mod.QosProfile = qos_mod.DEFAULT,
-                     *, polled: bool, depth: int = 1) -> Subscription:
-        """``callback`` on each sample as it comes, or -- ``polled`` -- a KEEP_LAST(``depth``) reader
-        whose samples reach ``callback`` only when the owner looks (``Subscription.poll``): a realtime
-        loop that needs the newest sample when it acts, or a short history, pays no wake-up per sample."""
-        if not polled:
-            return self.create_subscription(msg_type, topic, callback, qos)
-        sub = self.create_subscription(msg_type, topic, None, qos.replace(depth=depth), polled=True)
-        sub.on_poll = callback
         return sub
 
     def create_timer(self, period_s: float, callback: Callable[[], None]) -> Timer:

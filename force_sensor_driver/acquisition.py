@@ -35,16 +35,16 @@ class Acquisition:
         self.first_ns: int | None = None                  # sim: stamp of the first true wrench
         self.timeout_ns, self.defer_ns, self.d = timeout_ns, defer_ns, diagnostics
         self.wrench, self.bad = None, "no_input"         # latest true wrench (6,) [N, N m] or why not
-        self.wall_ns = time.monotonic_ns()                # when the last true wrench came (wall clock)
+        self.rx_ns, self.wall_ns = 0, time.monotonic_ns()
         self.history: collections.deque = collections.deque(maxlen=HISTORY)  # (time_ns, w, bad)
         self.t0_ns: int | None = None
         self.pending: collections.deque = collections.deque()
         self._deferred_seq = -1
 
-    def true_wrench(self, key_ns: int, w, bad: str | None) -> bool:
+    def true_wrench(self, key_ns: int, now_ns: int, w, bad: str | None) -> bool:
         """A true-wrench sample (``bad``: why it is unusable) keyed by its time: the header stamp
         under sim time, the DDS source time (when it was written) in realtime.  False if out of order."""
-        self.wall_ns = time.monotonic_ns()
+        self.rx_ns, self.wall_ns = now_ns, time.monotonic_ns()
         self.wrench, self.bad = (None, bad) if bad else (w, None)
         if self.history and key_ns <= self.history[-1][0]:
             self.d.count("wrench_out_of_order")           # duplicate or late: the time order rules

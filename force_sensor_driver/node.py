@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from force_graph import qos
-from force_graph.clock import stamp_to_ns
+from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node, main_wrapper
 from force_graph.params import load_schema
 from force_graph.services import add_trigger
 from force_graph.startup import announce
 from force_sensor_driver.acquisition import PoseGate
-from force_sensor_driver.stage import build, gauges_msg, status, wrench_msg
+from force_sensor_driver.stage import build, wrench_msg
 from robot_models import puma560
 from robot_models.wrist_frames import WristFrames
 
@@ -53,14 +53,16 @@ class ForceSensorDriver(Node):
                                                 qos.SENSOR_DATA)
         self.wrench_pub = self.create_publisher("geometry_msgs/msg/WrenchStamped", "/ft_sensor/wrench",
                                                 qos.SENSOR_DATA)
-        # sim time: every sample as it comes (a deferred set may wait for it; poses by stamp); system time:
-        # taken when the node wakes for a delivery -- each true wrench (keyed by its DDS source time)
-        # and the newest joint state (no decode and forward kinematics per 500 Hz state)
-        self.wrenches = self.create_input("geometry_msgs/msg/WrenchStamped", "/sim/wrench", self.on_wrench,
-                                          qos.DEFAULT.replace(depth=WRENCH_DEPTH), polled=not self.clock.sim,
-                                          depth=WRENCH_DEPTH)
-        self.states = self.create_input("sensor_msgs/msg/JointState", "/joint_states", self.on_joint_state,
-                                        polled=not self.clock.sim)
+        # sim time: each true wrench as it comes (a deferred set may wait for it); realtime: taken when
+        # the node wakes for a delivery, each keyed by its DDS source time
+        self.wrenches = self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", *(
+            (self.on_wrench, qos.DEFAULT.replace(depth=WRENCH_DEPTH)) if self.clock.sim else
+            (None, qos.DEFAULT.replace(depth=WRENCH_DEPTH))), polled=not self.clock.sim)
+        # system time: the newest joint state is taken when sets are delivered (no decode and no
+        # forward kinematics per 500 Hz state); sim time: every state, poses by stamp
+        self.states = self.create_subscription("sensor_msgs/msg/JointState", "/joint_states", *(
+            (self.on_joint_state, qos.DEFAULT) if self.clock.sim else (None, qos.DEFAULT.replace(depth=1))),
+            polled=not self.clock.sim)
         self.create_subscription("std_msgs/msg/Empty", "~/tare", lambda _msg: self.request_tare())
         add_trigger(self, "~/tare", self.request_tare)            # std_srvs/Trigger, same rules as the topic
         self.loop = self.create_timer(p.poll_period, self.tick)   # realtime: then at each delivery
@@ -81,7 +83,7 @@ class ForceSensorDriver(Node):
             self.diagnostics.count(f"{bad}_msgs")
             self.get_logger().warn(f"/sim/wrench rejected: {bad} (frame_id {msg.header.frame_id!r})", throttle_s=2.0)
         key = stamp_to_ns(msg.header.stamp) if self.acq.sim else int(msg.sample_info.source_timestamp)
-        if self.acq.true_wrench(key, w, bad) and self.acq.sim:
+        if self.acq.true_wrench(key, self.now_ns(), w, bad) and self.acq.sim:
             self.tick()                                   # a deferred set may be waiting for exactly this wrench
 
     def on_joint_state(self, msg) -> None:
@@ -114,7 +116,8 @@ class ForceSensorDriver(Node):
     def tick(self) -> None:
         c0 = time.thread_time_ns()
         if not self.acq.sim:
-            self.wrenches.poll(newest_only=False)         # the true wrenches since the last look
+            for msg in self.wrenches.take_new():          # the true wrenches since the last look
+                self.on_wrench(msg)
         sets = self.acq.poll(self.now_ns())
         if self.gate is not None:                  # sim time: each set with the pose of its stamp
             sets = self.gate.sets(sets)
@@ -125,7 +128,9 @@ class ForceSensorDriver(Node):
                 self.deliver(gset, bad, stamp_ns)
         else:
             if sets or self.pose is None:
-                self.states.poll()
+                js = self.states.take_latest()
+                if js is not None:
+                    self.on_joint_state(js)
             for gset, bad, stamp_ns in sets:
                 self.deliver(gset, bad, stamp_ns)
             due = self.acq.next_delivery_ns()             # wake when the next set's 8th transfer is in
@@ -139,13 +144,22 @@ class ForceSensorDriver(Node):
         r = self.stage.process(gset, bad, self.pose)
         for key in r.counts:
             self.diagnostics.count(key)
-        self.gauges_pub.publish(gauges_msg(self.gauges_pub.msg_type(), gset, r, stamp_ns, self.in_frame))
+        msg = self.gauges_pub.msg_type(sequence=gset.seq % 2**32, flags=r.flags, gauges=r.gauges,
+                                       transfer_offset=r.transfer_offset)
+        ns_to_stamp(stamp_ns, msg.header.stamp)
+        msg.header.frame_id = self.in_frame
+        self.gauges_pub.publish(msg)
         if r.wrench is not None:
             self.wrench_pub.publish(wrench_msg(self.wrench_pub.msg_type(), stamp_ns, self.stage.out_frame, r.wrench))
 
     def update_status(self) -> None:
-        status(self.diagnostics, self.driver, self.acq.bad, self.need_pose and self.pose is None, self.cpu_ns,
-               self.cpu_sets)
+        d, bad = self.diagnostics, self.acq.bad
+        d.values.update(sets=str(self.driver.counters["sets"]), taring=str(self.driver.taring),
+                        cpu_per_set_us=f"{self.cpu_ns / max(self.cpu_sets, 1) * 1e-3:.2f}")
+        if bad or (self.need_pose and self.pose is None):
+            d.status(1, f"no valid true wrench ({bad})" if bad else "no joint state yet")
+        else:
+            d.status(0, "taring" if self.driver.taring else "ok")
 
 
 def main(argv=None) -> int:

@@ -94,25 +94,6 @@ def wrench_msg(msg, stamp_ns: int, frame: str, w: np.ndarray):
     return msg
 
 
-def gauges_msg(msg, gset, r: SetResult, stamp_ns: int, frame: str):
-    """Fill a force_graph_msgs/StrainGauges from a set and its result, stamped ``stamp_ns`` (acquisition)."""
-    msg.sequence, msg.flags, msg.gauges, msg.transfer_offset = gset.seq % 2**32, r.flags, r.gauges, r.transfer_offset
-    ns_to_stamp(stamp_ns, msg.header.stamp)
-    msg.header.frame_id = frame
-    return msg
-
-
-def status(d, driver, bad: str | None, no_pose: bool, cpu_ns: int, cpu_sets: int) -> None:
-    """/diagnostics values (sets, taring, CPU per set [us]) and status: no valid true wrench (why), no
-    joint state yet (the tool weight needs the orientation), taring, or ok."""
-    d.values.update(sets=str(driver.counters["sets"]), taring=str(driver.taring),
-                    cpu_per_set_us=f"{cpu_ns / max(cpu_sets, 1) * 1e-3:.2f}")
-    if bad or no_pose:
-        d.status(1, f"no valid true wrench ({bad})" if bad else "no joint state yet")
-    else:
-        d.status(0, "taring" if driver.taring else "ok")
-
-
 def build(p, sim: bool, diagnostics, gravity_world, defer_ns: int):
     """(acquisition, driver stage, stream config) from the node's parameters ``p``
     (``force_sensor_driver/parameters.yaml``)."""

@@ -18,6 +18,7 @@ from collections import deque
 
 import numpy as np
 
+from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, ParameterDecl as P, ParameterSchema
@@ -58,9 +59,11 @@ class DynamicsCoefficientsNode(Node):
         self._singular = False
         self._rate_ref = (time.monotonic(), 0)
         self.pub = self.create_publisher("force_graph_msgs/msg/DynamicsCoefficients", "dynamics/coefficients")
-        # realtime: the newest joint state, taken at each update; lockstep: every state (updates on a grid)
-        self.states = self.create_input("sensor_msgs/msg/JointState", "joint_states", self._on_states,
-                                        polled=p.mode == "realtime")
+        # realtime: the newest joint state is taken at each update (no wake-up and decode per 500 Hz
+        # state); lockstep: every state, an update at each grid point
+        realtime = p.mode == "realtime"
+        self.states = self.create_subscription("sensor_msgs/msg/JointState", "joint_states", *(
+            (None, qos.DEFAULT.replace(depth=1)) if realtime else (self._on_states, qos.DEFAULT)), polled=realtime)
         for key in ("rejected_nonfinite", "rejected_length", "rejected_names", "singular_updates", "failed_updates"):
             self.diagnostics.count(key, 0)
         self.create_timer(p.diagnostics_period, self._report)
@@ -87,7 +90,9 @@ class DynamicsCoefficientsNode(Node):
                 self._compute(stamp, q, qd)
 
     def _tick(self) -> None:
-        self.states.poll()
+        msg = self.states.take_latest()
+        if msg is not None:
+            self._on_states(msg)
         if self._latest is not None:
             self._compute(*self._latest)
 

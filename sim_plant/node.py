@@ -57,7 +57,6 @@ class SimPlantNode(RealtimeStepping, Node):
         self.cmd_timeout_ns = int(round((p.command_timeout or 3 * self.period) * 1e9))
         # k: periods stepped; epoch_ns: realtime t_0 on the system clock (0 in lockstep)
         self.k, self.epoch_ns, self._latest, self._since, self._t_wall0, self._busy = 0, 0, None, None, None, 0.0
-        self.period_timer = None                           # realtime: the period tick (start_realtime)
         self.pubs = state_publishers(self, arm=p.robot == "puma560", lockstep=p.mode == "lockstep")
         clock = p.publish_clock == "always" or (p.publish_clock == "auto" and self.mode == "lockstep")
         self.pub_clock = self.create_publisher("rosgraph_msgs/msg/Clock", "/clock", qos.CLOCK) if clock else None
@@ -139,7 +138,7 @@ class SimPlantNode(RealtimeStepping, Node):
         self.authority.check_writers()
         wall = time.monotonic() - self._t_wall0 if self._t_wall0 is not None else 0.0
         report(self.diagnostics, self.mode, self.k * self.period, wall, self._busy, self.joints,
-               self.plant.limit_hits, self.period_timer)
+               self.plant.limit_hits, getattr(self, "period_timer", None))
 
 
 def main(argv=None) -> int:

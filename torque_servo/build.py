@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from force_graph.clock import ns_to_stamp
 from force_graph.params import Check
 from robot_models import TorqueSensorParams
 from torque_servo.full_arm import PUMA560_JOINTS, build_law
@@ -72,13 +71,6 @@ class JointStates:
         """The state can feed the safe hold (it has positions)."""
         return js is not None and js[1] is not None
     # future_ns: lockstep, the farthest plausible command stamp beyond the newest sample
-
-
-def command_msg(msg, names, u, seq: int, stamp_ns: int):
-    """Fill a force_graph_msgs/ActuatorCommand: U [V] per joint, stamped with the sample it answers."""
-    msg.name, msg.voltage, msg.sequence = list(names), u.tolist(), seq
-    ns_to_stamp(stamp_ns, msg.header.stamp)
-    return msg
 
 
 def status(d, servo, seq: int, mode: str, refused: int, armed: bool = True) -> None:

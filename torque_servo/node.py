@@ -24,7 +24,7 @@ import numpy as np
 
 from force_graph import qos
 from force_graph.authority import CommandAuthority
-from force_graph.clock import stamp_to_ns
+from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.diagnostics import LoopReport
 from force_graph.joints import JointOrder
 from force_graph.lockstep import ByStamp, LockstepAnswers
@@ -34,7 +34,7 @@ from force_graph.services import add_arm_with_token, add_set_bool
 from force_graph.startup import announce
 from torque_servo.arming import ArmGate
 from torque_servo.command_input import TorqueCommandInput
-from torque_servo.build import CHECKS, SENSOR_RANGE_V, JointStates, build, command_msg, status, watchdog_log
+from torque_servo.build import CHECKS, SENSOR_RANGE_V, JointStates, build, status, watchdog_log
 from torque_servo.limits import CommandLimiter
 
 SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=CHECKS)
@@ -69,9 +69,11 @@ class TorqueServoNode(TorqueCommandInput, Node):
         add_arm_with_token(self, "~/arm_with_token", self.arming.with_token)    # force_graph_msgs/srv/Arm
         self.create_subscription("force_graph_msgs/msg/TorqueSensorVoltages", "joint_torque_sensors/raw",
                                  self._on_sensor, qos.DEFAULT)
-        # realtime: the newest joint state, taken when a sensor sample runs the law; lockstep: every state
-        self.states = self.create_input("sensor_msgs/msg/JointState", "joint_states", self._on_states,
-                                        polled=self.mode == "realtime")
+        # realtime: the newest joint state is taken when a sensor sample runs the law (no wake-up and no
+        # decode per 500 Hz state); lockstep: every state, matched to its sample by stamp
+        self.states = self.create_subscription("sensor_msgs/msg/JointState", "joint_states", *(
+            (None, qos.DEFAULT.replace(depth=1)) if self.mode == "realtime" else (self._on_states, qos.DEFAULT)),
+            polled=self.mode == "realtime")
         self.lockstep.need("joint_states", lambda s: s in self._vel or not (self.states.publisher_count or self._vel))
         if self.cmd_wait > 0:
             self.lockstep.need("command", lambda s: self._cmd_seen >= s, degrade=True)
@@ -98,7 +100,7 @@ class TorqueServoNode(TorqueCommandInput, Node):
             self.lockstep.add(stamp, (volts / self.g_s, src))
             self.lockstep.poll()
         else:                                            # realtime: the sample triggers the law
-            self.states.poll()
+            self._poll_states()
             now, tau_m = self.now(), volts / self.g_s
             self.wd.sensor_received(now)
             self._last = (stamp, tau_m, now)
@@ -117,6 +119,12 @@ class TorqueServoNode(TorqueCommandInput, Node):
             if JointStates.for_hold(js):
                 self.wd.states_received(self.now())
 
+    def _poll_states(self) -> None:
+        """Realtime: the newest joint state since the last look, if one came."""
+        msg = self.states.take_latest()
+        if msg is not None:
+            self._on_states(msg)
+
     def _answer(self, s: int, item) -> None:
         tau_m, src = item
         self.wd.sensor_received(s * 1e-9)
@@ -132,14 +140,16 @@ class TorqueServoNode(TorqueCommandInput, Node):
             self.lockstep.poll(timeouts=True)
             return
         now = self.now()
-        self.states.poll()                                # (no samples: nothing else takes them)
+        self._poll_states()                               # (no samples: nothing else takes them)
         if self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
             stamp, tau_m, _ = self._last                   # no sample for sensor_timeout: the watchdog ramps
             self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), None)
 
     def _publish(self, stamp: int, u: np.ndarray, src: int | None) -> None:
         u = u if self.arming.armed else np.zeros_like(u)      # disarmed: exactly 0 V, law reset
-        self.pub.publish(command_msg(self.pub.msg_type(), self.joints.names, u, self.seq, stamp))
+        msg = self.pub.msg_type(name=list(self.joints.names), voltage=u.tolist(), sequence=self.seq)
+        ns_to_stamp(stamp, msg.header.stamp)
+        self.pub.publish(msg)
         self.seq += 1
         self.loop_report.latency(src)
 
