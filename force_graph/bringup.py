@@ -147,6 +147,10 @@ class Status:
             (s0, l0), (s1, l1) = self._misses
             if s1 > s0:
                 parts.append(f"misses {100 * (l1 - l0) / (s1 - s0):.1f} %")
+        waits = [f"{name.lstrip('/')} for {d['waiting_for']}" for name, d in sorted(self.diag.items())
+                 if d.get("waiting_for")]                 # lockstep: what a stalled graph waits for
+        if waits:
+            parts.append("waiting: " + "; ".join(waits))
         if self.state is not None:
             f = self.state.wrench_measured.force
             parts.append(f"phase {self.PHASES.get(self.state.phase, self.state.phase)}")

@@ -259,6 +259,7 @@ def cmd_topic_hz(args) -> int:
 
 
 def cmd_topic_pub(args) -> int:
+    from .clock import stamp_to_ns
     from .convert import MessageValueError, from_dict
     topic = names.resolve(args.topic)
     try:
@@ -292,8 +293,14 @@ def cmd_topic_pub(args) -> int:
     if wait_subs is None:
         wait_subs = 1 if times else 0
     node = _make_node("fgraph_pub")
+    # 'header: auto' / 'stamp: now' on a graph that publishes /clock (lockstep) take sim time, as the
+    # graph's own nodes stamp: a wall-clock stamp would lie hours ahead of every sample
+    sim_now = [None]
+    uses_now = from_dict(cls, data, now_ns=1) != from_dict(cls, data, now_ns=2)
     try:
         pub = node.create_publisher(cls, topic, profile)
+        clock = node.create_subscription("rosgraph_msgs/msg/Clock", "/clock", lambda m: sim_now.__setitem__(
+            0, stamp_to_ns(m.clock)), qos_mod.CLOCK) if uses_now else None
         if wait_subs > 0:
             t0 = time.monotonic()
             deadline = t0 + args.max_wait_time_secs
@@ -306,10 +313,16 @@ def cmd_topic_pub(args) -> int:
             if pub.matched_count < wait_subs:
                 print(f"{pub.matched_count} of {wait_subs} subscription(s) matched after "
                       f"{time.monotonic() - t0:.1f} s: publishing anyway", flush=True)
+        if clock is not None:
+            node.spin(until=lambda: clock.publisher_count > 0, timeout=0.2)     # discovery of a /clock writer
+            if clock.publisher_count:
+                node.spin(until=lambda: sim_now[0] is not None, timeout=2.0)
+            if sim_now[0] is not None and not args.quiet:
+                print(f"stamping with the graph's /clock (sim time {sim_now[0] * 1e-9:.4f} s)", flush=True)
         sent = [0]
 
         def tick():
-            msg = from_dict(cls, data, now_ns=node.now_ns())
+            msg = from_dict(cls, data, now_ns=node.now_ns() if sim_now[0] is None else sim_now[0])
             pub.publish(msg)
             sent[0] += 1
             if not args.quiet and (sent[0] - 1) % args.print_every == 0:

@@ -92,14 +92,16 @@ class TimerStats:
 
 
 class Timer:
-    """A periodic callback on a node's clock. Created with ``Node.create_timer``."""
+    """A periodic callback on a node's clock (``steady``: on the monotonic clock whatever the node's
+    clock, like rclcpp's steady-clock timers). Created with ``Node.create_timer``."""
 
-    def __init__(self, period_s: float, callback: Callable[[], None], clock: Clock):
+    def __init__(self, period_s: float, callback: Callable[[], None], clock: Clock, steady: bool = False):
         if not period_s > 0:
             raise ValueError(f"timer period must be > 0 s, got {period_s}")
         self.period_ns = int(round(period_s * NS))
         self.callback = callback
         self.clock = clock
+        self.sim = clock.sim and not steady   # steady: on the monotonic clock even under use_sim_time
         self.stats = TimerStats()
         self.cancelled = False
         self._next = None  # deadline, ns on the scheduling time base
@@ -108,11 +110,11 @@ class Timer:
         self.reset()
 
     def _base_ns(self) -> int:
-        return self.clock.now_ns() if self.clock.sim else time.monotonic_ns()
+        return self.clock.now_ns() if self.sim else time.monotonic_ns()
 
     def reset(self) -> None:
         now = self._base_ns()
-        self._next = now + self.period_ns if (not self.clock.sim or now > 0) else None
+        self._next = now + self.period_ns if (not self.sim or now > 0) else None
 
     def cancel(self) -> None:
         self.cancelled = True
@@ -138,7 +140,7 @@ class Timer:
 
     def time_until_due(self) -> float | None:
         """Seconds until the next deadline on the monotonic clock; None for sim-time timers."""
-        if self.cancelled or self.clock.sim:
+        if self.cancelled or self.sim:
             return None
         return (self._next - time.monotonic_ns()) / NS
 

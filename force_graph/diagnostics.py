@@ -18,6 +18,9 @@ from . import msgs, qos
 from .clock import ns_to_stamp
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
+WAIT_REPORT_S = 0.5
+"""A lockstep wait is reported (``waiting_for``) once it has lasted this long [s, wall clock]: a
+pipeline that answers at all waits a few milliseconds per sample, a stalled one for seconds."""
 
 
 class _MallInfo2(ctypes.Structure):
@@ -60,6 +63,7 @@ class Diagnostics:
         self._lock = threading.Lock()
         self._pub = None
         self._timer = None
+        self._wait: tuple | None = None   # (input, stamp [ns], since [s, monotonic]) or None; () never waited
 
     def count(self, key: str, n: int = 1) -> None:
         with self._lock:
@@ -69,20 +73,34 @@ class Diagnostics:
         with self._lock:
             self.values[key] = str(value)
 
+    def waiting(self, what: str | None, stamp_ns: int = 0) -> None:
+        """Lockstep: the node waits for input ``what`` of the sample stamped ``stamp_ns`` (None: for
+        nothing).  Published as ``waiting_for`` (``"coefficients t=0.5040 s (3.2 s)"``) once the
+        same wait has lasted WAIT_REPORT_S, so a stalled graph says where it stands."""
+        if what is None:
+            self._wait = ()
+        elif not self._wait or self._wait[:2] != (what, stamp_ns):
+            self._wait = (what, stamp_ns, time.monotonic())
+
     def status(self, level: int, message: str) -> None:
         self.level, self.message = level, message
 
     def start(self, period_s: float = 1.0) -> None:
-        """Publish the node's status every ``period_s`` seconds."""
+        """Publish the node's status every ``period_s`` seconds of wall time (also while a lockstep
+        node's sim time stands still: it still says what it waits for)."""
         if self._pub is None:
             self._pub = self.node.create_publisher("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics",
                                                    qos.DEFAULT)
-            self._timer = self.node.create_timer(period_s, self.publish)
+            self._timer = self.node.create_timer(period_s, self.publish, steady=True)
 
     def snapshot(self) -> dict[str, str]:
         with self._lock:
             out = {k: str(v) for k, v in sorted(self.counters.items())}
             out.update(self.values)
+        if self._wait is not None:
+            age = time.monotonic() - self._wait[2] if self._wait else 0.0
+            out["waiting_for"] = (f"{self._wait[0]} t={self._wait[1] * 1e-9:.4f} s ({age:.1f} s)"
+                                  if age >= WAIT_REPORT_S else "")
         for i, tm in enumerate(self.node.timers):
             if tm is self._timer:
                 continue

@@ -71,6 +71,8 @@ class LockstepAnswers:
             missing = self.missing(s)
             late = timeouts and time.monotonic() - t_added > self.wait_s
             if missing and not late:
+                if self._diag is not None:
+                    self._diag.waiting(", ".join(sorted(missing)), s)
                 break
             for name in sorted(n for n in missing if self._needs[n][1]):
                 self._degraded.add(name)
@@ -81,6 +83,8 @@ class LockstepAnswers:
             self.last_answered = s
             self.answer(s, item)
             done += 1
+        if not self._pending and self._diag is not None:
+            self._diag.waiting(None)
         return done
 
 

@@ -415,8 +415,10 @@ class Node:
         self._announce()
         return sub
 
-    def create_timer(self, period_s: float, callback: Callable[[], None]) -> Timer:
-        timer = Timer(period_s, callback, self.clock)
+    def create_timer(self, period_s: float, callback: Callable[[], None], steady: bool = False) -> Timer:
+        """``callback`` every ``period_s`` on the node's clock (sim time under ``use_sim_time``), or
+        with ``steady`` on the monotonic clock (runs while sim time stands still)."""
+        timer = Timer(period_s, callback, self.clock, steady)
         self._timers.append(timer)
         self._wake()
         return timer

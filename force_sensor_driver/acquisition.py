@@ -88,12 +88,16 @@ class Acquisition:
             self.t0_ns = now_ns
         t = (now_ns - self.t0_ns) * 1e-9
         while self.stream.next_stamp() <= t:              # acquire: the sensor clock does not wait
-            held = self._wrench_at(self.t0_ns + int(round(self.stream.next_stamp() * 1e9)))
+            set_ns = self.t0_ns + int(round(self.stream.next_stamp() * 1e9))
+            held = self._wrench_at(set_ns)
             if held is None:                              # sim time: deferred
                 if self._deferred_seq != self.stream.seq:
                     self._deferred_seq = self.stream.seq
                     self.d.count("deferred_sets")
+                    self.d.waiting("true wrench (/sim/wrench)", set_ns)
                 break
+            if self.sim:
+                self.d.waiting(None)
             w, bad = held
             if not self.sim:
                 self.bad = bad                            # realtime: what the newest set sampled
@@ -150,3 +154,33 @@ class PoseGate:
             self._had_pose = self._had_pose or pose is not None
             out.append((gset, bad, stamp, pose, first))
         return out
+
+
+def worst_wrench_lag_s(stream, decimator, plant_period_s: float, seconds: float = 2.0,
+                       t0_s: float = 0.0) -> float:
+    """Sim time: the oldest the newest delivered wrench can be at a plant sample [s].
+
+    At plant sample t_k the driver has published the kept sets whose 8th transfer arrived by t_k
+    (it sees plant time only in whole periods); the newest of them was acquired at a_k, and this is
+    max over k of t_k - a_k.  A lockstep consumer that waits at t_k for a wrench acquired after
+    t_k - D (opspace_controller ``lockstep_wrench_delay``) needs D above it, or it waits for a set
+    that only a later plant sample can deliver: the graph stalls on each such sample for the
+    consumer's whole wall-clock wait.  ``stream``: a fresh LordStream (its seeded timing is the
+    node's); ``t0_s``: where sensor time 0 falls in plant time (sim time pre-roll: -tare_sets sets).
+    """
+    T = int(round(plant_period_s * 1e9))
+    kept = []                                             # (delivery on the plant grid, stamp) [ns]
+    while stream.next_stamp() + t0_s <= seconds:
+        seq, stamp = stream.seq, stream.next_stamp() + t0_s
+        arrive = stream.next_delivery() + t0_s
+        stream.acquire(np.zeros(6))
+        if decimator.keeps(seq):
+            kept.append((-(-int(round(arrive * 1e9)) // T) * T, int(round(stamp * 1e9))))
+    worst, i, newest = 0, 0, None
+    for t in range(max(kept[0][0], 0), int(seconds * 1e9) - T, T):
+        while i < len(kept) and kept[i][0] <= t:
+            newest = kept[i][1]
+            i += 1
+        if newest is not None:
+            worst = max(worst, t - newest)
+    return worst * 1e-9

@@ -94,12 +94,17 @@ def wrench_msg(msg, stamp_ns: int, frame: str, w: np.ndarray):
     return msg
 
 
+def stream_config(p) -> LordStreamConfig:
+    """The emulated sensor's timing and noise from the node's parameters ``p``."""
+    kw = dict(noise_force_n=p.noise_force, seed=p.seed)
+    return (LordStreamConfig.modern(p.set_rate or 1000.0, **kw) if p.preset == "modern"
+            else LordStreamConfig(set_rate_hz=p.set_rate or 416.0, **kw))
+
+
 def build(p, sim: bool, diagnostics, gravity_world, defer_ns: int):
     """(acquisition, driver stage, stream config) from the node's parameters ``p``
     (``force_sensor_driver/parameters.yaml``)."""
-    kw = dict(noise_force_n=p.noise_force, seed=p.seed)
-    cfg = (LordStreamConfig.modern(p.set_rate or 1000.0, **kw) if p.preset == "modern"
-           else LordStreamConfig(set_rate_hz=p.set_rate or 416.0, **kw))
+    cfg = stream_config(p)
     stream = LordStream(cfg)
     acq = Acquisition(stream, TransportFaults(p.fault_drop, p.fault_duplicate, seed=p.seed + 1), sim,
                       int(1e9 * p.input_timeout), defer_ns, diagnostics, preroll_sets=p.tare_sets)

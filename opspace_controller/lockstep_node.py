@@ -22,12 +22,21 @@ class LockstepServo:
                 need_w = ((self._force_task or s <= self._force_until) and w_on and self.sub_w.publisher_count > 0
                           and not self.wrenches.ready(s, D))
                 if need_c or need_w:
+                    what, at = (("coefficients", cstamp) if need_c else
+                                (f"wrench acquired after t-{self.p.lockstep_wrench_delay:g} s", s))
                     if not (poll and time.monotonic() - arrived > self.p.lockstep_wait):
+                        self.diagnostics.waiting(what, at)
                         return
                     self.diagnostics.count("lockstep_wait_timeouts")
-                    self.get_logger().warn(f"t={s * 1e-9:.4f} s: inputs missing, using the latest", throttle_s=1.0)
+                    self.get_logger().warn(
+                        f"t={s * 1e-9:.4f} s: no {what} (t={at * 1e-9:.4f} s) after {self.p.lockstep_wait:g} s, "
+                        "using the latest"
+                        + ("" if need_c else " (lockstep_wrench_delay must exceed how old the sensor driver's "
+                           "newest wrench can be at a plant sample: its set gaps after decimation plus "
+                           "the 8th-transfer delay)"), throttle_s=1.0)
                 c = (cstamp, self.coeffs[cstamp]) if cstamp in self.coeffs else self._latest_coeffs()
                 self._step(s, q, qd, c, (self.wrenches.pick(s, D) or self.wrenches.latest()) if w_on else None)
             elif self._tau is not None:
                 self._publish_cmd(s, self._tau[1], self._tau[2])
             self._pending.popleft()
+        self.diagnostics.waiting(None)

@@ -105,6 +105,8 @@ class SimPlantNode(RealtimeStepping, Node):
         elif time.monotonic() - self._since > self.lockstep_timeout:
             self.diagnostics.count("lockstep_timeouts")
             self._advance(self._zero)
+        else:                                              # the answer to t_k steps the plant
+            self.diagnostics.waiting("actuator_command", self.k * self.period_ns)
 
     def _start(self) -> None:
         self._t_wall0 = self._anchor = time.monotonic()

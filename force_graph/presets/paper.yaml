@@ -31,3 +31,6 @@ opspace_controller:
     # /opspace/force_command presses the tool on the plane; x, y and orientation hold the pose
     force_axes: [2]
     rate: 200.0
+    # lockstep: the 3-of-4 decimation leaves the newest wrench up to 6.3 ms old at a plant sample
+    # (force_sensor_driver.acquisition.worst_wrench_lag_s); waiting for a fresher one would stall
+    lockstep_wrench_delay: 0.010

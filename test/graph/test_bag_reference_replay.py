@@ -7,6 +7,8 @@ a bag rewritten by anything else (a demo, an experiment, a broken code path) fai
 import hashlib
 from pathlib import Path
 
+import numpy as np
+
 from force_graph import bag, qos
 from force_graph.clock import stamp_to_ns
 from force_graph.launch import fgraph_argv
@@ -14,6 +16,13 @@ from force_graph.node import Node
 
 BAG = Path(__file__).resolve().parents[2] / "bags" / "torque_servo_square_wave"
 NS = "/redesign"
+COMMAND_TOLERANCE_V = 1e-10
+"""How far a replayed command may be from the recorded one [V].  On one machine the answers are
+bit-identical; across CPUs the OpenBLAS kernels numpy/scipy pick (the servo's start-up design, small
+matrix products) move the last bits: measured 1.7e-14 V (Haswell, Nehalem, Sandybridge kernels) and
+3.1e-14 V (Prescott) of commands up to 0.93 V (``bench/kernel_spread.py replay``).  The smallest
+defect the replay must catch, Coulomb compensation 0.02 -> 0.019 N m, moves all 915 commands past
+this tolerance, the largest by 7.2e-3 V: the margin is 3000x over the spread, 7e7x under the defect."""
 INPUTS = [f"{NS}/joint_torque_sensors/raw", f"{NS}/joint_states", f"{NS}/joint_torque_command"]
 
 
@@ -42,7 +51,7 @@ def test_reference_bag_is_complete_and_readable_by_rosbags():
     assert counts[f"{NS}/actuator_command"] == counts[f"{NS}/joint_torque_sensors/raw"] > 500
 
 
-def test_replayed_inputs_reproduce_recorded_actuator_commands(graph, domain_id):
+def test_replayed_inputs_reproduce_recorded_actuator_commands(graph, domain_id, record_property):
     recorded = _recorded_commands()
     with Node("replay_probe", domain_id=domain_id, install_signal_handlers=False) as probe:
         answers = {}
@@ -60,5 +69,10 @@ def test_replayed_inputs_reproduce_recorded_actuator_commands(graph, domain_id):
         assert graph.wait_for_exit(player, 30) == 0, player.output()
         probe.spin(until=lambda: len(answers) >= n, timeout=10)
     assert set(answers) == set(recorded)
-    mismatched = [t for t in recorded if answers[t] != recorded[t]]
-    assert not mismatched, f"{len(mismatched)} of {n} commands differ, first at t = {min(mismatched) * 1e-9} s"
+    stamps = sorted(recorded)
+    diff = np.abs(np.array([answers[t] for t in stamps]) - np.array([recorded[t] for t in stamps]))
+    worst = int(np.argmax(diff.max(axis=1)))
+    record_property("max_command_diff_V", float(diff.max()))     # bench/kernel_spread.py replay reads it
+    assert diff.max() <= COMMAND_TOLERANCE_V, (
+        f"{int((diff > COMMAND_TOLERANCE_V).any(axis=1).sum())} of {n} commands differ by more than "
+        f"{COMMAND_TOLERANCE_V:g} V, the largest by {diff.max():.3g} V at t = {stamps[worst] * 1e-9} s")
