@@ -7,7 +7,7 @@ PYTHON ?= python3
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: setup demo demo-fig9 test test-fast test-timing test-repeat lint bench docs report bags clean
+.PHONY: setup demo demo-fig9 test test-fast test-portable test-timing test-repeat lint bench docs report bags clean
 
 setup: $(STAMP)
 
@@ -29,6 +29,14 @@ demo-fig9: setup
 
 test: setup
 	$(PY) -m pytest -q
+
+# Results that hang on numpy/scipy's OpenBLAS kernels (which differ from CPU to CPU) must hold under
+# other CPUs' kernels too: the graph and experiment layers and the worked examples (the golden-bag replay) under the oldest x86-64 set
+# (Prescott -> Katmai kernels, SSE3) and under the AVX2 set (Haswell); docs/topics.md "Reproducible where".
+PORTABLE_CORES ?= Prescott Haswell
+test-portable: setup
+	@for core in $(PORTABLE_CORES); do echo "== OPENBLAS_CORETYPE=$$core"; \
+	  OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q test/graph test/experiments examples/tests || exit 1; done
 
 # The unit layer only: pure tests of each package, no processes (under 30 s).
 test-fast: setup

@@ -39,5 +39,7 @@ setup(
     maintainer_email="force-graph@example.com",
     description="ROS 2 node graph for distributed robot force control on Cyclone DDS",
     license="Apache-2.0",
-    entry_points={"console_scripts": [f"{name} = {target}" for name, target in EXECUTABLES.items()]},
+    entry_points={"console_scripts": [f"{name} = {target}" for name, target in EXECUTABLES.items()],
+                  # the pytest plugin (fixtures domain_id, graph, probe): installing the package is enough
+                  "pytest11": ["force_graph.testing = force_graph.testing"]},
 )

@@ -13,7 +13,7 @@ kernel set in turn (a core the CPU cannot run, e.g. SkylakeX without AVX-512, is
 ``report``: every producer of ``docs/reproduction.md`` (``experiments.report.PRODUCERS``, less the
 wall-clock routine timing) under each kernel set into ``DIR/<core>/results``; then, per claim of the
 report, each number of ours under each kernel set, its spread (max - min) and the rendered cell.
-``replay``: the golden-bag replay test (``test/graph/test_bag_reference_replay.py``) under each
+``replay``: the golden-bag replay test (``examples/tests/test_bag_replay.py``) under each
 kernel set; its largest command difference from the committed bag [V].
 Never asserts; prints a Markdown table and writes it to ``DIR/<mode>.md`` (default
 ``out/bench/kernel_spread``).  DDS domains 150.. (one per parallel job), loopback configuration.
@@ -40,7 +40,7 @@ from force_graph import dds_config  # noqa: E402
 
 CORES = ("Prescott", "Nehalem", "Sandybridge", "Haswell")
 TIMING = {"volpe_khosla1993/routine_timing"}   # wall-clock figures: their spread is the host's, not the kernels'
-REPLAY_TEST = "test/graph/test_bag_reference_replay.py::test_replayed_inputs_reproduce_recorded_actuator_commands"
+REPLAY_TEST = "examples/tests/test_bag_replay.py"
 
 
 def core_name(core: str) -> str:

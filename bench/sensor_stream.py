@@ -18,7 +18,7 @@ Graph run (the ``force_sensor_driver`` node as its own process, over DDS):
      publishes) and for the whole process (/proc, every thread, idle polling).
 
 Figures are printed, never asserted. Rerun:
-    PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py [--sets N] [--realtime S]
+    .venv/bin/python bench/sensor_stream.py [--sets N] [--realtime S]     (from the repository root)
         [--graph S] [--domain ID]
 """
 
@@ -244,7 +244,7 @@ def main(argv=None) -> int:
         progress.echo("cpu/set: node timer callback (thread CPU); proc/set and load: the whole node process")
 
     bar.close()
-    progress.echo("\nrerun: cd /work/main && PYTHONPATH=/work/main .venv/bin/python bench/sensor_stream.py "
+    progress.echo("\nrerun (from the repository root): .venv/bin/python bench/sensor_stream.py "
                   + " ".join(sys.argv[1:]))
     progress.done(None, file=sys.stderr)
     return 0

@@ -6,7 +6,7 @@
 Starts every node as its own OS process on ``ROS_DOMAIN_ID`` (sim_plant, force_sensor_driver,
 torque_servo, dynamics_coefficients, opspace_controller, optionally ``fgraph bag record`` and the
 Foxglove bridge), waits until each is alive and its topics are matched, shows a live status line
-(rates, control phase, measured force), and on Ctrl-C (or after ``--duration``) stops exactly
+(rates, control phase, measured force), and on Ctrl-C (or ``--duration`` after it is up) stops exactly
 what it started.  Presets (``force_graph/presets/*.yaml``) and ``--config`` use the ROS 2
 params-file layout (``node: ros__parameters: {...}``); the config overrides the preset.
 ``--mode lockstep`` runs the graph on sim time, deterministic, as fast as the machine allows.
@@ -83,6 +83,23 @@ def graph_parameters(preset: str, config: Path | None, mode: str) -> dict[str, d
         params["torque_servo"].setdefault("transport_delay", round(0.5 / sr, 9))
     params["opspace_controller"].setdefault("coefficients_rate", params["dynamics_coefficients"].get("rate", 100.0))
     return params
+
+
+def start_nodes(g: Graph, params: dict[str, dict], say=lambda line: None, timeout: float = 60.0) -> None:
+    """Start the graph's nodes with ``params`` (``graph_parameters``) on ``g``: the controllers
+    first, the plant last once they are matched (in lockstep it starts stepping at once)."""
+    for name in [n for n in NODES if n != "sim_plant"] + ["sim_plant"]:
+        if name == "sim_plant":
+            g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=1, timeout=timeout)
+            g.wait_for_topic("/dynamics/coefficients", publishers=1, subscribers=1, timeout=timeout)
+        g.start(name, params=params[name])
+        say(f"started {name}")
+
+
+def wait_up(g: Graph, timeout: float = 60.0) -> None:
+    """Until the plant's states reach the three controllers and the force sensor publishes."""
+    g.wait_for_topic("/joint_states", publishers=1, subscribers=3, timeout=timeout)
+    g.wait_for_topic("/ft_sensor/wrench", publishers=1, subscribers=1, timeout=timeout)
 
 
 def arm_servo(params: dict[str, dict], node: Node, timeout: float = 10.0) -> str | None:
@@ -179,21 +196,14 @@ def up(args) -> int:
         with Graph(domain, log=log) as g, \
                 Node("fgraph_up", domain_id=domain, install_signal_handlers=False) as probe:
             status = Status(probe)
-            order = [n for n in NODES if n != "sim_plant"] + ["sim_plant"]   # the plant last: all are matched
-            for name in order:
-                if name == "sim_plant":
-                    g.wait_for_topic("/joint_torque_command", publishers=1, subscribers=1, timeout=60)
-                    g.wait_for_topic("/dynamics/coefficients", publishers=1, subscribers=1, timeout=60)
-                g.start(name, params=params[name])
-                print(f"started {name}", flush=True)
+            start_nodes(g, params, lambda line: print(line, flush=True))
             if args.record:
                 g.start_command(fgraph_argv("bag", "record", "-a", "-o", str(args.record)), "recorder")
                 print(f"recording to {args.record}", flush=True)
             if args.bridge:
                 g.start_command(fgraph_argv("bridge"), "bridge")
                 print("Foxglove bridge on ws://localhost:8765", flush=True)
-            g.wait_for_topic("/joint_states", publishers=1, subscribers=3, timeout=60)
-            g.wait_for_topic("/ft_sensor/wrench", publishers=1, subscribers=1, timeout=60)
+            wait_up(g)
             armed = arm_servo(params, probe)
             if armed:
                 print(armed, flush=True)
@@ -202,8 +212,8 @@ def up(args) -> int:
                   "\"{header: {frame_id: base_link}, wrench: {force: {z: -10.0}}}\"\n"
                   "Ctrl-C stops everything started here.", flush=True)
             tty = sys.stdout.isatty()
-            last = 0.0
-            while not stop["now"] and (args.duration is None or time.monotonic() - t0 < args.duration):
+            last, t_up = 0.0, time.monotonic()            # --duration counts from here: the graph is up
+            while not stop["now"] and (args.duration is None or time.monotonic() - t_up < args.duration):
                 g.check_alive()
                 probe.spin_once(0.05)
                 if time.monotonic() - last >= 0.5:
@@ -227,7 +237,7 @@ def add_parser(sub) -> None:
     p.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime", help="default realtime")
     p.add_argument("--record", type=Path, help="also record every topic to this bag folder")
     p.add_argument("--bridge", action="store_true", help="also run the Foxglove bridge (ws://localhost:8765)")
-    p.add_argument("--duration", type=float, help="stop after this many seconds (default: until Ctrl-C)")
+    p.add_argument("--duration", type=float, help="stop this many seconds after the graph is up (default: until Ctrl-C)")
     p.set_defaults(func=up)
 
 

@@ -122,21 +122,6 @@ def _add_qos_args(p, verb: str = "subscribe"):
     p.add_argument("--qos-depth", type=int, metavar="N", help="history depth, overriding the one of --qos-profile")
 
 
-def _adapted_qos(obs, topic: str) -> qos_mod.QosProfile:
-    """Like ros2cli: best effort if any publisher is, transient local if all publishers are."""
-    from cyclonedds.core import Policy
-    pubs = obs.publishers(topic)
-    rel = qos_mod.RELIABLE
-    dur = qos_mod.TRANSIENT_LOCAL if pubs else qos_mod.VOLATILE
-    for ep in pubs:
-        q = ep.qos
-        if q is not None and Policy.Reliability.BestEffort in q:
-            rel = qos_mod.BEST_EFFORT
-        if q is None or Policy.Durability.TransientLocal not in q:
-            dur = qos_mod.VOLATILE
-    return qos_mod.QosProfile(reliability=rel, durability=dur, depth=10)
-
-
 def _make_node(name: str):
     from .node import Node
     import os
@@ -186,7 +171,7 @@ def cmd_topic_echo(args) -> int:
     topic = names.resolve(args.topic)
     with _observer() as obs:
         typ = _topic_type(obs, topic, args.type, args.spin_time)
-        profile = _profile_from_args(args, _adapted_qos(obs, topic))
+        profile = _profile_from_args(args, obs.adapted_qos(topic))
     if args.field:  # validate the field path on an empty message before subscribing
         _field(to_dict(msgs.get(typ)()), args.field)
     node = _make_node("fgraph_echo")
@@ -238,7 +223,7 @@ def cmd_topic_hz(args) -> int:
     topic = names.resolve(args.topic)
     with _observer() as obs:
         typ = _topic_type(obs, topic, args.type, args.spin_time)
-        profile = _profile_from_args(args, _adapted_qos(obs, topic))
+        profile = _profile_from_args(args, obs.adapted_qos(topic))
     node = _make_node("fgraph_hz")
     stamps: list[float] = []
     node.create_subscription(typ, topic, lambda data: stamps.append(time.monotonic()), profile, raw=True,

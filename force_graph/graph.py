@@ -85,6 +85,21 @@ class GraphObserver:
         eps = self._endpoints(self._sub, self._conds[1])
         return [e for e in eps if topic is None or e.topic == topic]
 
+    def adapted_qos(self, topic: str, depth: int = 10) -> qos_mod.QosProfile:
+        """A reader profile matching every publisher of ``topic`` (as ros2cli adapts): best effort if
+        any publisher is, transient local if all are."""
+        from cyclonedds.core import Policy
+        pubs = self.publishers(topic)
+        rel = qos_mod.RELIABLE
+        dur = qos_mod.TRANSIENT_LOCAL if pubs else qos_mod.VOLATILE
+        for ep in pubs:
+            q = ep.qos
+            if q is not None and Policy.Reliability.BestEffort in q:
+                rel = qos_mod.BEST_EFFORT
+            if q is None or Policy.Durability.TransientLocal not in q:
+                dur = qos_mod.VOLATILE
+        return qos_mod.QosProfile(reliability=rel, durability=dur, depth=depth)
+
     def topics(self, include_hidden: bool = False) -> dict[str, set[str]]:
         """ROS topic name -> set of type names, from every live endpoint."""
         out: dict[str, set[str]] = {}

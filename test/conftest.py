@@ -1,47 +1,17 @@
-"""Shared fixtures: a test-unique DDS domain id, the project's loopback DDS configuration."""
+"""Layer marks for test/ (unit, graph, experiments); the fixtures are the installed plugin's."""
 
-import itertools
-import os
 import sys
 from pathlib import Path
 
 import pytest
 
-from force_graph import dds_config
 
 # test/fixtures/ holds plain helper modules (``from fixtures.bag_samples import ...``) that
 # --import-mode=importlib would not find otherwise
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-dds_config.ensure_config()  # every test and child process uses the loopback-only configuration
-
-# Domain ids 1..200, starting at a pid-dependent offset so two concurrent runs rarely collide.
-_ids = itertools.count((os.getpid() % 97) * 2)
-
-
-@pytest.fixture
-def domain_id(monkeypatch):
-    value = 1 + next(_ids) % 200
-    monkeypatch.setenv(dds_config.ENV_DOMAIN, str(value))
-    return value
-
-
-@pytest.fixture(scope="module")
-def module_domain_id():
-    """A test-unique domain id for a module's shared graph runs (passed explicitly, no env change)."""
-    return 1 + next(_ids) % 200
-
-
-@pytest.fixture
-def graph(domain_id):
-    from force_graph.launch import Graph
-    lines = []
-    g = Graph(domain_id, log=lambda name, line: lines.append(f"[{name}] {line}"))
-    g.lines = lines
-    try:
-        yield g
-    finally:
-        g.stop_all()
+# The fixtures (domain_id, module_domain_id, graph, probe) and the loopback DDS configuration come
+# from force_graph's pytest plugin (force_graph/testing.py, entry point pytest11), as for any user.
 
 
 _LAYERS = {"unit": "unit", "graph": "graph", "experiments": "experiments"}

@@ -30,13 +30,22 @@ def test_the_taskspec_strategy_runs_in_the_node(runs):
         assert tr["first_contact_t"] is not None and np.all(tr["strategy"][after] == sid), key
 
 
+NOISE_N = 0.12
+"""The force sensor's noise, 0.1 N rms (Volpe & Khosla sec. 6.2; force_sensor_driver ``noise_force``),
+with a margin: a steady error below it is zero as far as the sensor can tell."""
+
+
 def test_integral_has_zero_steady_error_and_proportional_a_steady_shortfall(runs):
+    """Sec. 7: integral force control has no steady-state error, proportional control falls short.
+    The claim as the sensor can see it: |I|'s mean error under the sensor noise, P's shortfall above
+    it, at 10 N and 20 N.  Not a ratio of the two: I's error is noise-sized and moves with the last
+    bits of the arithmetic (20 N: I -0.01 N in the write-up's run, -0.09 N with an AVX2 CPU's OpenBLAS
+    kernels, where P is 0.22 N and a 3x ratio failed)."""
     mp, mi = tracking_metrics(runs["P"]), tracking_metrics(runs["I"])
     for m in (mp, mi):
         assert m["contact_losses"] == 0 and not m["diverged"]
-    assert abs(mi["ss_error_10N"]) < 0.12 and abs(mi["ss_error_20N"]) < 0.12, mi
-    assert mp["ss_error_10N"] > 0.12 and mp["ss_error_20N"] > 0.12, mp           # f_c - f > 0: short of it
-    assert mp["ss_error_20N"] > 3 * abs(mi["ss_error_20N"]), (mp, mi)
+    assert abs(mi["ss_error_10N"]) < NOISE_N and abs(mi["ss_error_20N"]) < NOISE_N, mi
+    assert mp["ss_error_10N"] > NOISE_N and mp["ss_error_20N"] > NOISE_N, mp     # f_c - f > 0: short of it
 
 
 def test_pd_with_appreciable_derivative_gain_is_driven_unstable(runs):

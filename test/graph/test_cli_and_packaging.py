@@ -25,7 +25,8 @@ def test_pub_to_echo_round_trip(graph, domain_id):
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("publishing #") == 3
     assert graph.wait_for_exit(echo, 20) == 0
-    docs = [d for d in yaml.safe_load_all("\n".join(echo.lines)) if d]
+    said = [line for line in echo.lines if line.startswith("waiting for a publisher")]   # its stderr, if slow
+    docs = [d for d in yaml.safe_load_all("\n".join(line for line in echo.lines if line not in said)) if d]
     assert len(docs) == 3
     assert all(d["wrench"]["force"]["z"] == -10.0 for d in docs)
     assert all(d["header"]["stamp"]["sec"] > 1_600_000_000 for d in docs)  # header: auto took the time

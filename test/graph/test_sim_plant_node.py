@@ -326,6 +326,7 @@ def test_lockstep_delay_applies_each_command_d_periods_later(graph, domain_id):
     assert np.array_equal(y[: 5 + d + 1], np.full(5 + d + 1, y[0]))   # at rest until 2 V arrives at t_(5+d)
 
 
+@pytest.mark.timing      # wall-clock: answers timed by the probe against the plant's ticks (fails beside load)
 def test_realtime_answer_wait_lets_a_late_answer_drive_its_own_period(graph, domain_id):
     """sim_plant realtime ``answer_wait``: a controller whose answer comes after the period's tick
     (every other answer 1.2 periods after its state arrived, so 0.2 T or more after the tick; the

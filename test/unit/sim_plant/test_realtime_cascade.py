@@ -8,11 +8,14 @@ when its next period falls due, at once if that has passed: it is back on its gr
 periods."""
 import time
 
+import pytest
+
 from sim_plant.node import SimPlantNode
 
 T = 0.02                               # control period [s]: sleeps of 0.7 T are far above the timer's jitter
 
 
+@pytest.mark.timing      # wall-clock: sleeps against the period timer (beside a busy process: 50 late of 60)
 def test_one_long_step_does_not_leave_the_plant_a_period_behind(domain_id):
     node = SimPlantNode(["--ros-args", "-p", "mode:=realtime", "-p", f"control_period:={T}",
                          "-p", "answer_wait:=0.0", "-p", "robot:=rig_free"])
