@@ -237,7 +237,8 @@ def add_parser(sub) -> None:
     p.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime", help="default realtime")
     p.add_argument("--record", type=Path, help="also record every topic to this bag folder")
     p.add_argument("--bridge", action="store_true", help="also run the Foxglove bridge (ws://localhost:8765)")
-    p.add_argument("--duration", type=float, help="stop this many seconds after the graph is up (default: until Ctrl-C)")
+    p.add_argument("--duration", type=float,
+                   help="stop this many seconds after the graph is up (default: until Ctrl-C)")
     p.set_defaults(func=up)
 
 

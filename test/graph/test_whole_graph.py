@@ -185,7 +185,7 @@ def test_realtime_graph_comes_up_steps_and_reports_its_deadline_misses(domain_id
     assert b["/sim_plant"]["mode"] == "realtime" and float(b["/sim_plant"]["real_time_factor"]) > 0.5, b["/sim_plant"]
 
 
-@pytest.mark.timing      # wall-clock, machine-dependent: on a host whose wake-ups cost 2x (2026-12 EPYC VM) it misses 98 %
+@pytest.mark.timing      # wall-clock, machine-dependent: where wake-ups cost 2x (an EPYC VM, 2026-12) it misses 98 %
 def test_realtime_graph_holds_its_rates_and_the_arm(domain_id):
     """Issue 16 item 4: ``fgraph up`` in realtime on this machine, after 4 s of warm-up, over 10 s of
     plant time: under 1 % of the torque loop's periods are stepped without the servo's answer to
