@@ -24,7 +24,7 @@ import time
 import yaml
 
 from . import dds_config, msgs, names, parent, qos as qos_mod, ros_args
-from . import cli_services, registry
+from . import cli_services, pipes, registry
 
 EXIT_USAGE = 2
 #: Fastest ``topic pub`` rate [Hz]: a node timer publishing from Python keeps up to about
@@ -204,18 +204,8 @@ def cmd_topic_echo(args) -> int:
     finally:
         node.destroy()
     if closed[0]:
-        _silence_stdout()
+        pipes.silence_stdout()
     return 0
-
-
-def _silence_stdout() -> None:
-    """After EPIPE on stdout: point it at /dev/null so the exit-time flush raises nothing."""
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-    except OSError:
-        pass
 
 
 def cmd_topic_hz(args) -> int:
@@ -508,6 +498,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except BrokenPipeError:                 # `fgraph ... | head`: the reader has what it wanted
+        pipes.silence_stdout()
+        return 0
+
+
+def _main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parent.die_with_parent()
     dds_config.ensure_config()

@@ -43,7 +43,7 @@ import time
 import traceback
 from typing import Any, Callable
 
-from . import cdr, dds_config, msgs, names, param_services, parent, qos as qos_mod, ros_args, scheduling
+from . import cdr, dds_config, msgs, names, param_services, parent, pipes, qos as qos_mod, ros_args, scheduling
 from . import services as services_mod
 from .clock import Clock, SimClock, Timer, stamp_to_ns
 from .diagnostics import Diagnostics
@@ -799,15 +799,10 @@ def main_wrapper(build: Callable[[list[str]], Node], argv: list[str] | None = No
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if want_help:
-        print(f"usage: {node.name} [--ros-args [-r from:=to] [-p name:=value] [--params-file FILE]]\n")
-        module_doc = sys.modules[type(node).__module__].__doc__ if type(node).__module__ in sys.modules else None
-        print((module_doc or type(node).__doc__ or "").strip() + "\n")
-        hidden = {"/rosout", "/parameter_events"}
-        pubs = sorted({(p.topic_name, p.ros_type) for p in node.publishers if p.topic_name not in hidden})
-        subs = sorted({(s.topic_name, s.ros_type) for s in node.subscriptions if s.topic_name not in hidden})
-        print("publishes:\n" + "".join(f"  {t}  [{ty}]\n" for t, ty in pubs))
-        print("subscribes:\n" + "".join(f"  {t}  [{ty}]\n" for t, ty in subs))
-        print("parameters:\n" + node.parameters.table())
+        try:
+            _print_help(node)
+        except BrokenPipeError:             # `NODE --help | head`
+            pipes.silence_stdout()
         node.destroy()
         return 0
     try:
@@ -815,3 +810,17 @@ def main_wrapper(build: Callable[[list[str]], Node], argv: list[str] | None = No
     finally:
         node.destroy()
     return 0
+
+
+def _print_help(node) -> None:
+    """``NODE --help``: usage, the module's description, topics and the parameter table."""
+    print(f"usage: {node.name} [--ros-args [-r from:=to] [-p name:=value] [--params-file FILE]]\n")
+    module_doc = sys.modules[type(node).__module__].__doc__ if type(node).__module__ in sys.modules else None
+    print((module_doc or type(node).__doc__ or "").strip() + "\n")
+    hidden = {"/rosout", "/parameter_events"}
+    pubs = sorted({(p.topic_name, p.ros_type) for p in node.publishers if p.topic_name not in hidden})
+    subs = sorted({(s.topic_name, s.ros_type) for s in node.subscriptions if s.topic_name not in hidden})
+    print("publishes:\n" + "".join(f"  {t}  [{ty}]\n" for t, ty in pubs))
+    print("subscribes:\n" + "".join(f"  {t}  [{ty}]\n" for t, ty in subs))
+    print("parameters:\n" + node.parameters.table())
+    sys.stdout.flush()                      # a closed pipe raises here, not in the exit-time flush

@@ -66,7 +66,9 @@ class CommandInputs:
         if not (self.p.scheduled_commands and self._latest and stamp > self._latest[0]):
             return apply(self._now())
         if len(self._schedule) >= MAX_SCHEDULED or stamp - self._latest[0] > SCHEDULE_HORIZON_S * 1e9:
-            return self._refuse("schedule", f"command stamped {stamp * 1e-9:.3f} s (queue {len(self._schedule)})")
+            return self._refuse("schedule", f"command stamped {stamp * 1e-9:.3f} s, more than {SCHEDULE_HORIZON_S:g} s "
+                                f"after the latest joint state ({self._latest[0] * 1e-9:.3f} s) or {MAX_SCHEDULED} "
+                                f"pending (queue {len(self._schedule)}); stamp 0 applies a command at once")
         self._seq = getattr(self, "_seq", 0) + 1
         self._schedule.append((stamp, self._seq, apply))
         self._schedule.sort(key=lambda x: (x[0], x[1]))

@@ -22,6 +22,7 @@ from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, ParameterDecl as P, ParameterSchema
+from force_graph.startup import announce
 from opspace_controller.coeff_msg import ROBOTS, fill_msg, make_dynamics
 from opspace_controller.inputs import by_name
 
@@ -70,6 +71,7 @@ class DynamicsCoefficientsNode(Node):
         self.diagnostics.start(p.diagnostics_period)
         if p.mode == "realtime":
             self.create_timer(1.0 / p.rate, self._tick)
+        announce(self, f"mode {p.mode}, {p.rate:g} Hz, {p.robot}, control frame {p.control_frame}", "joint states")
 
     def _on_states(self, msg) -> None:
         bad, q = by_name(msg.name, msg.position, self._index, len(self.names))

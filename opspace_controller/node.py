@@ -30,6 +30,7 @@ from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.diagnostics import LoopReport
 from force_graph.node import Node, main_wrapper
+from force_graph.startup import announce
 from opspace_controller.coeff_msg import make_dynamics
 from opspace_controller.commands import CommandInputs
 from opspace_controller.inputs import by_name
@@ -87,6 +88,8 @@ class OpspaceControllerNode(CommandInputs, LockstepServo, Node):
         self.diagnostics.start(p.diagnostics_period)
         self.loop = self.create_timer(1.0 / p.rate if p.mode == "realtime" else 0.005, self._tick)
         self.add_on_set_parameters_callback(self._on_set)
+        announce(self, f"mode {p.mode}, {p.rate:g} Hz (coefficients {p.coefficients_rate:g} Hz), {p.robot}, control "
+                 f"frame {p.control_frame}, force axes {list(p.force_axes)}", "joint states and coefficients")
 
     def _on_states(self, msg) -> None:
         bad, q = by_name(msg.name, msg.position, self._index, self.n)

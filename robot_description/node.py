@@ -18,6 +18,7 @@ from force_graph import msgs, qos
 from force_graph.clock import ns_to_stamp
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, ParameterDecl, ParameterSchema
+from force_graph.startup import announce
 from robot_models import ToolParams
 
 from robot_description.tf import TfTree
@@ -68,6 +69,8 @@ class RobotStatePublisher(Node):
         self._last_ns = None
         self.pub_desc.publish(self.pub_desc.msg_type(data=self.urdf))
         self.pub_static.publish(self._tf_msg(self.tree.static_transforms(), self.now_ns()))
+        announce(self, f"URDF of {len(self.desc.joints)} joints on robot_description, /tf at most "
+                 f"{p.publish_frequency:g} Hz", "joint states")
 
     def _on_set(self, params):
         for prm in params:

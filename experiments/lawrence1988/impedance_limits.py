@@ -140,7 +140,7 @@ def analyse_cartesian(args, w: np.ndarray, amps: np.ndarray) -> dict:
             "Z": r["Z"], "l": r["l"].min(axis=2)}
 
 
-def text(res: dict, every: int) -> str:
+def text(res: dict) -> str:
     f_u, z_u, _ = res["units"]
     head = [f"Lawrence 1988, {res['mode']} at q = {np.round(res['q'], 3).tolist()} rad",
             "Z_c " + res["Z_c"] + (f"; Z_m {res['Z_m']}; tau_o {res['tau_o']:.1f} N m, beta_o "
@@ -148,7 +148,7 @@ def text(res: dict, every: int) -> str:
     cols = ["f [Hz]", f"|Z_c| [{z_u}]", f"|Zm+jwBo| [{z_u}]", f"d_max [{f_u}]"] + \
         [f"|Z| d={d:g}" for d in res["amplitudes"]] + [f"l d={d:g}" for d in res["amplitudes"]]
     rows = [" ".join(f"{c:>14}" for c in cols)]
-    for j in range(0, res["omega"].size, every):
+    for j in range(res["omega"].size):
         vals = [res["omega"][j] / (2 * np.pi), abs(res["Z_c_w"][j]), abs(res["Y_w"][j]), res["d_max"][j]]
         vals += list(np.abs(res["Z"][:, j])) + list(res["l"][:, j])
         rows.append(" ".join(f"{v:14.4g}" for v in vals))
@@ -240,7 +240,7 @@ def main(argv=None) -> int:
     except ValueError as e:
         print(f"impedance-limits: error: {e}", file=sys.stderr)
         return 2
-    print(text(res, every=max(1, w.size // 12)))
+    print(text(res))                                # one row per frequency asked for
     folder = out_dir(args.out)
     (folder / "impedance_limits.json").write_text(json.dumps(_jsonable(res), indent=1))
     plots = [] if args.no_plots else plot(res, folder)

@@ -87,3 +87,12 @@ def test_cli_bad_input_is_one_clear_error(tmp_path, capsys, argv, match):
     assert cli.main(argv + ["--no-plots", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert match in err and err.count("\n") == 1
+
+
+def test_cli_prints_one_row_per_frequency_asked_for(tmp_path, capsys):
+    """Issue 35: ``--freq 0.2:50:60`` printed every 5th row, 12 of 60, the last at 34 Hz."""
+    assert cli.main(["--joint", "3", "--freq", "0.2:50:60", "--no-plots", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    head = next(i for i, line in enumerate(out) if line.strip().startswith("f [Hz]"))
+    rows = [line.split() for line in out[head + 1:] if line.strip() and line.split()[0][0].isdigit()]
+    assert len(rows) == 60 and float(rows[0][0]) == 0.2 and float(rows[-1][0]) == 50.0, rows[-1]
