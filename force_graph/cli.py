@@ -124,7 +124,6 @@ def _add_qos_args(p, verb: str = "subscribe"):
 
 def _make_node(name: str):
     from .node import Node
-    import os
     return Node(f"{name}_{os.getpid()}", install_signal_handlers=True)
 
 
