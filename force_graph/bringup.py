@@ -1,14 +1,15 @@
 """``fgraph up``: bring the whole force-control graph up without a launch system.
 
     fgraph up [--preset paper|modern] [--config graph.yaml] [--mode realtime|lockstep]
-              [--record DIR] [--bridge] [--duration S]
+              [--record DIR] [--bridge] [--duration S] [--quiet]
 
 Starts every node as its own OS process on ``ROS_DOMAIN_ID`` (sim_plant, force_sensor_driver,
 torque_servo, dynamics_coefficients, opspace_controller, optionally ``fgraph bag record`` and the
 Foxglove bridge), waits until each is alive and its topics are matched, shows a live status line
-(rates, control phase, measured force), and on Ctrl-C (or ``--duration`` after it is up) stops exactly
-what it started.  Presets (``force_graph/presets/*.yaml``) and ``--config`` use the ROS 2
-params-file layout (``node: ros__parameters: {...}``); the config overrides the preset.
+(rates, control phase, measured force) and every node's WARN and ERROR lines, and on Ctrl-C (or
+``--duration`` after it is up) stops exactly what it started.  Presets
+(``force_graph/presets/*.yaml``) and ``--config`` use the ROS 2 params-file layout
+(``node: ros__parameters: {...}``); the config overrides the preset.
 ``--mode lockstep`` runs the graph on sim time, deterministic, as fast as the machine allows.
 A torque_servo ``arm_token`` in the preset or config starts the servo disarmed (0 V); once the graph is
 up, ``fgraph up`` arms it through ``/torque_servo/arm_with_token`` with that token and says so (the
@@ -33,6 +34,8 @@ from robot_models import ToolParams, puma560
 from robot_models.wrist_frames import WristFrames
 
 PRESETS = Path(__file__).with_name("presets")
+FORWARDED = ("[WARN]", "[ERROR]", "[FATAL]")
+"""Node log lines ``fgraph up`` shows on its terminal, prefixed with the node (``--quiet``: none)."""
 NODES = ("sim_plant", "force_sensor_driver", "torque_servo", "dynamics_coefficients", "opspace_controller")
 CONTACT_GAP = 0.02
 """Default: the contact plane this far below the tool tip at the start posture [m]."""
@@ -186,12 +189,14 @@ def up(args) -> int:
     signal.signal(signal.SIGINT, lambda *a: stop.update(now=True))
     signal.signal(signal.SIGTERM, lambda *a: stop.update(now=True))
     logs: list[str] = []
-    t0 = time.monotonic()
+    t0, tty = time.monotonic(), sys.stdout.isatty()
 
     def log(name: str, line: str) -> None:
         logs.append(f"[{name}] {line}")
         if "realtime_priority" in line:            # refused SCHED_FIFO: the loop will not hold its rates
             print(f"warning: {name}: {line.split(']: ', 1)[-1]}", flush=True)
+        elif not args.quiet and line.startswith(FORWARDED):     # a refused command, a fault: say it here
+            print(("\r\033[K" if tty else "") + f"[{name}] {line}", flush=True)
     try:
         with Graph(domain, log=log) as g, \
                 Node("fgraph_up", domain_id=domain, install_signal_handlers=False) as probe:
@@ -211,7 +216,6 @@ def up(args) -> int:
                   "  fgraph topic pub /opspace/force_command geometry_msgs/msg/WrenchStamped "
                   "\"{header: {frame_id: base_link}, wrench: {force: {z: -10.0}}}\"\n"
                   "Ctrl-C stops everything started here.", flush=True)
-            tty = sys.stdout.isatty()
             last, t_up = 0.0, time.monotonic()            # --duration counts from here: the graph is up
             while not stop["now"] and (args.duration is None or time.monotonic() - t_up < args.duration):
                 g.check_alive()
@@ -237,6 +241,7 @@ def add_parser(sub) -> None:
     p.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime", help="default realtime")
     p.add_argument("--record", type=Path, help="also record every topic to this bag folder")
     p.add_argument("--bridge", action="store_true", help="also run the Foxglove bridge (ws://localhost:8765)")
+    p.add_argument("--quiet", action="store_true", help="do not show the nodes' WARN and ERROR lines")
     p.add_argument("--duration", type=float,
                    help="stop this many seconds after the graph is up (default: until Ctrl-C)")
     p.set_defaults(func=up)

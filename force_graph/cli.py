@@ -88,10 +88,12 @@ def _topic_type(obs, topic: str, given: str | None, wait_s: float) -> str:
         return bool(found)
     first = min(0.5, wait_s)  # discovery of a running graph takes a few hundred ms
     if not obs.wait_for(seen, first):
-        print(f"waiting up to {wait_s:g} s for topic '{topic}' to appear, to learn its type "
+        hint = names.did_you_mean(topic, obs.topics())
+        print(f"waiting up to {wait_s:g} s for topic '{topic}'{hint} to appear, to learn its type "
               f"(give the type as an argument to wait as long as it takes)", file=sys.stderr, flush=True)
         if not obs.wait_for(seen, max(wait_s - first, 0.0)):
-            raise CliError(f"topic '{topic}' not found (give its type as an argument to wait for it)")
+            raise CliError(f"topic '{topic}' not found{names.did_you_mean(topic, obs.topics())} "
+                           "(give its type as an argument to wait for it)")
     if len(found) > 1:
         raise CliError(f"topic '{topic}' has several types: {', '.join(sorted(found))}")
     return found.pop()
@@ -232,6 +234,24 @@ def cmd_topic_hz(args) -> int:
     return 0
 
 
+def _check_pub_topic(topic: str, ros_type: str, force: bool) -> None:
+    """Refuse a type other than the one the topic's endpoints use (``--force``: publish anyway);
+    warn, with the close names, when nothing on the graph uses the topic."""
+    with _observer() as obs:
+        obs.wait_for(lambda o: topic in o.topics(include_hidden=True), 0.5)   # discovery: a few 100 ms
+        types = obs.topics(include_hidden=True).get(topic, set())
+        if types and ros_type not in types:
+            n = len(obs.subscribers(topic)) + len(obs.publishers(topic))
+            msg = (f"topic '{topic}' carries {', '.join(sorted(types))} ({n} endpoint(s)), not {ros_type}: "
+                   "nothing there would receive it")
+            if not force:
+                raise CliError(msg + " (--force publishes anyway)")
+            print(f"warning: {msg}; publishing anyway (--force)", file=sys.stderr, flush=True)
+        elif not types:
+            print(f"warning: no node uses topic '{topic}' yet{names.did_you_mean(topic, obs.topics())}",
+                  file=sys.stderr, flush=True)
+
+
 def cmd_topic_pub(args) -> int:
     from .clock import stamp_to_ns
     from .convert import MessageValueError, from_dict
@@ -262,6 +282,7 @@ def cmd_topic_pub(args) -> int:
     if args.wait_matching_subscriptions is not None and args.wait_matching_subscriptions < 0:
         raise CliError(f"wait-matching-subscriptions must be >= 0, got {args.wait_matching_subscriptions}")
     profile = _profile_from_args(args, qos_mod.DEFAULT)
+    _check_pub_topic(topic, msgs.ros_type_of(cls), args.force)
     times = 1 if args.once else args.times
     wait_subs = args.wait_matching_subscriptions
     if wait_subs is None:
@@ -442,6 +463,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="field values as a YAML mapping, e.g. \"{wrench: {force: {z: -10.0}}}\"; fields not "
                         "given keep their defaults; 'header: auto' / 'stamp: now' take the current time "
                         "(default: {}, all defaults)")
+    t.add_argument("--force", action="store_true",
+                   help="publish even when the topic's endpoints use another type")
     t.add_argument("-r", "--rate", type=float, default=1.0, metavar="HZ",
                    help=f"publishing rate [Hz], 0 < HZ <= {MAX_PUB_RATE_HZ:g} (default: 1)")
     t.add_argument("-p", "--print", dest="print_every", type=int, default=1, metavar="N",

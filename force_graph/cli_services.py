@@ -56,11 +56,17 @@ def _param_client(cli_node, target: str, timeout: float):
 
 
 def _call(fn, target: str):
+    from .graph import GraphObserver
     from .services import ServiceTimeout
     try:
         return fn()
     except ServiceTimeout as exc:
-        raise CliError(f"node '{target}' did not answer: {exc}") from None
+        with GraphObserver() as obs:             # a mistyped node name: say which ones are there
+            obs.wait_for(lambda o: _fq(target) in o.nodes(), 1.0)       # discovery: a few 100 ms
+            nodes = obs.nodes()
+        hint = "" if _fq(target) in nodes else f"; no node '{_fq(target)}' on the graph" + (
+            names.did_you_mean(_fq(target), nodes) or f" (nodes: {', '.join(sorted(nodes)) or 'none'})")
+        raise CliError(f"node '{target}' did not answer: {exc}{hint}") from None
 
 
 def _yaml_value(text: str):

@@ -70,3 +70,11 @@ def from_dds_topic(dds_name: str) -> str | None:
     if dds_name.startswith(ROS_TOPIC_PREFIX + "/"):
         return dds_name[len(ROS_TOPIC_PREFIX):]
     return None
+
+
+def did_you_mean(word: str, choices, n: int = 3) -> str:
+    """`` (did you mean 'a' or 'b'?)`` for the names in ``choices`` closest to a mistyped ``word``
+    (difflib's ratio >= 0.6), else ''."""
+    import difflib
+    close = difflib.get_close_matches(word, sorted(set(choices)), n=n, cutoff=0.6)
+    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""

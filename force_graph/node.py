@@ -478,7 +478,9 @@ class Node:
         """Refuse overrides that no declaration claims (call after declaring all parameters)."""
         unknown = self.parameters.undeclared_overrides(BUILTIN_PARAMETERS)
         if unknown:
-            raise ParameterError(f"unknown parameter(s) for node '{self.name}': {', '.join(unknown)}")
+            known = [*self.parameters.decls, *BUILTIN_PARAMETERS]
+            raise ParameterError(f"unknown parameter(s) for node '{self.name}': "
+                                 + ", ".join(u + names.did_you_mean(u, known) for u in unknown))
 
     def get_logger(self) -> Logger:
         return self.logger

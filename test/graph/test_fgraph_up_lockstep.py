@@ -9,6 +9,7 @@ real-time factor 0.24-0.25 on a quiet machine; the bound below is what separates
 from a stalling one with room for a loaded machine (a wall-clock figure, but one a stall misses 8x)."""
 import signal
 import subprocess
+import threading
 import time
 
 import numpy as np
@@ -25,7 +26,7 @@ MIN_RTF = 0.1
 
 def _pub(domain_id: int, header: str) -> str:
     out = subprocess.run(fgraph_argv("topic", "pub", "-1", "/opspace/force_command", "geometry_msgs/msg/WrenchStamped",
-                                     "{header: %s, wrench: {force: {z: -10.0}}}" % header),
+                                     "{header: %s, wrench: {force: {z: -10.0}}}" % header, "-w", "1"),
                          env=dds_config.child_env(domain_id), text=True, capture_output=True, timeout=60)
     assert out.returncode == 0, out.stdout + out.stderr
     return out.stdout
@@ -36,6 +37,8 @@ def test_lockstep_graph_steps_and_presses_with_a_hand_typed_force(domain_id, hea
     up = subprocess.Popen(fgraph_argv("up", "--mode", "lockstep", "--duration", "120"),
                           env=dds_config.child_env(domain_id), text=True,
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    shown: list[str] = []
+    threading.Thread(target=lambda: shown.extend(up.stdout), daemon=True).start()     # its terminal
     try:
         with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
             clock, contact, diag = [0], [], {}
@@ -58,9 +61,14 @@ def test_lockstep_graph_steps_and_presses_with_a_hand_typed_force(domain_id, hea
             assert clock[0] >= t_pub + int(2.7e9) and clock[0] >= int(3e9), (clock[0], waits)
             assert rtf >= MIN_RTF, (rtf, waits)
             last = [f for t, f in contact if t >= clock[0] - int(1e9)]
+            # a command the graph refuses is said on fgraph up's terminal, by the node that refused it
+            _pub(domain_id, "{frame_id: world_link}")
+            probe.spin(until=lambda: any("[opspace_controller]" in x and "world_link" in x for x in shown), timeout=20)
     finally:
         up.send_signal(signal.SIGINT)
-        log = up.communicate(timeout=60)[0]
+        up.wait(60)
+    log = "".join(shown)
     assert up.returncode == 0, log[-3000:]
+    assert any(x.startswith("[opspace_controller] [WARN]") and "world_link" in x for x in shown), log[-3000:]
     assert len(last) > 100 and abs(np.mean(last) - 10.0) < 1.0, (len(last), np.mean(last) if last else None)
     assert np.min(last) > 8.0 and np.max(last) < 12.0, (np.min(last), np.max(last))

@@ -25,3 +25,29 @@ def _first_line_then_close(argv, domain_id) -> subprocess.CompletedProcess:
 def test_a_closed_pipe_ends_a_command_quietly(argv, domain_id):
     out = _first_line_then_close(argv, domain_id)
     assert out.stdout and out.returncode == 0 and "Traceback" not in out.stderr, out.stderr[-2000:]
+
+
+def test_typos_and_wrong_types_get_a_clear_answer(graph, domain_id):
+    """With opspace_controller up: a wrong message type on its command topic is refused (exit 2, the
+    type it uses, --force); a misspelled topic, node or parameter gets the close names."""
+    from force_graph.launch import run_fgraph
+    graph.start("opspace_controller")
+    graph.wait_for_topic("/opspace/force_command", publishers=0, subscribers=1, timeout=30)
+    graph.wait_for_topic("/opspace/state", publishers=1, timeout=30)
+    wrench = "{force: {z: -10.0}}"
+    out = run_fgraph(["topic", "pub", "-1", "/opspace/force_command", "geometry_msgs/msg/Wrench", wrench], domain_id)
+    assert out.returncode == 2 and "geometry_msgs/msg/WrenchStamped" in out.stderr and "--force" in out.stderr, out
+    out = run_fgraph(["topic", "pub", "-1", "-w", "0", "--force", "/opspace/force_command", "geometry_msgs/msg/Wrench",
+                      wrench], domain_id)
+    assert out.returncode == 0 and "publishing anyway" in out.stderr, out
+    out = run_fgraph(["topic", "pub", "-1", "-w", "0", "/opspace/force_comand", "geometry_msgs/msg/WrenchStamped",
+                      "{}"], domain_id)
+    assert out.returncode == 0 and "did you mean '/opspace/force_command'" in out.stderr, out
+    out = run_fgraph(["topic", "echo", "/opspace/stat", "--spin-time", "1"], domain_id)
+    assert out.returncode == 2 and "did you mean '/opspace/state'" in out.stderr, out
+    out = run_fgraph(["param", "get", "--timeout", "1", "opspace_contoller", "rate"], domain_id)
+    assert out.returncode == 2 and "did you mean '/opspace_controller'" in out.stderr, out
+    bad = subprocess.run([sys.executable, "-c", "from opspace_controller.node import main; raise SystemExit(main())",
+                          "--ros-args", "-p", "kf_pp:=1.0"], env=dds_config.child_env(domain_id),
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "did you mean 'kf_p'" in bad.stderr, bad.stderr
