@@ -40,6 +40,7 @@ class NodeProcess:
     popen: subprocess.Popen
     lines: list[str] = field(default_factory=list)
     _threads: list[threading.Thread] = field(default_factory=list)
+    stopped: bool = False           # by Graph.stop: its exit is no failure of the graph
 
     @property
     def alive(self) -> bool:
@@ -131,7 +132,7 @@ class Graph:
 
     def check_alive(self) -> None:
         for p in self.procs:
-            if not p.alive:
+            if not p.alive and not p.stopped:
                 raise LaunchError(f"node '{p.name}' exited with status {p.returncode}:\n"
                                   + "\n".join(p.lines[-20:]))
 
@@ -163,6 +164,7 @@ class Graph:
     # ----- stop --------------------------------------------------------------------------------
     def stop(self, proc: NodeProcess, timeout: float = 5.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL, waiting ``timeout`` s between steps."""
+        proc.stopped = True
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             if not proc.alive:
                 break

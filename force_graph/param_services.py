@@ -93,6 +93,8 @@ def type_of_value(value) -> int:
 
 
 def type_of_decl(decl: ParameterDecl) -> int:
+    if decl.type is list and decl.items is not None:
+        return {bool: BOOL_ARRAY, int: INTEGER_ARRAY, float: DOUBLE_ARRAY, str: STRING_ARRAY}[decl.items]
     if decl.type is list:
         t = type_of_value(decl.default)
         return DOUBLE_ARRAY if t == INTEGER_ARRAY and any(isinstance(v, float) for v in decl.default) else t

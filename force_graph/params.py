@@ -38,6 +38,7 @@ class ParameterDecl:
     type: type | None = None
     length: int | None = None  # required list length, if any
     dynamic: bool = False      # may be set while the node runs (else read-only after start)
+    items: type | None = None  # a list's element type (int: an integer array, even when empty)
 
     def __post_init__(self):
         if self.type is None:
@@ -59,7 +60,12 @@ class ParameterDecl:
         if self.type is float and not math.isfinite(value):
             raise ParameterError(f"parameter '{name}': {value} is not finite")
         if self.type is list:
+            if self.items is float:
+                value = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
             for item in value:
+                if self.items is not None and (not isinstance(item, self.items) or
+                                               (self.items is int and isinstance(item, bool))):
+                    raise ParameterError(f"parameter '{name}': element {item!r} is not {_TYPES[self.items]}")
                 if isinstance(item, float) and not math.isfinite(item):
                     raise ParameterError(f"parameter '{name}': element {item} is not finite")
             if self.length is not None and len(value) != self.length:
@@ -186,7 +192,8 @@ def load_schema(path, checks: Sequence[Check] = ()) -> ParameterSchema:
                description: control rate}
 
     Keys: type (bool|int|float|str|list), default, unit, range [lo, hi], choices, length,
-    dynamic (may change at run time), description.  Cross-checks stay in Python (``checks``).
+    items (a list's element type), dynamic (may change at run time), description.  Cross-checks
+    stay in Python (``checks``).
     """
     data = yaml.safe_load(Path(path).read_text())
     if not isinstance(data, dict):
@@ -195,7 +202,8 @@ def load_schema(path, checks: Sequence[Check] = ()) -> ParameterSchema:
     for name, spec in data.items():
         if not isinstance(spec, dict) or "type" not in spec or "default" not in spec:
             raise ParameterError(f"{path}: parameter '{name}' needs at least type and default")
-        unknown = set(spec) - {"type", "default", "unit", "range", "choices", "length", "dynamic", "description"}
+        unknown = set(spec) - {"type", "default", "unit", "range", "choices", "length", "dynamic", "description",
+                               "items"}
         if unknown:
             raise ParameterError(f"{path}: parameter '{name}': unknown key(s) {sorted(unknown)}")
         typ = _YAML_TYPES.get(spec["type"])
@@ -207,5 +215,5 @@ def load_schema(path, checks: Sequence[Check] = ()) -> ParameterSchema:
             description=str(spec.get("description", "")),
             range=None if rng is None else (float(rng[0]), float(rng[1])),
             choices=spec.get("choices"), type=typ, length=spec.get("length"),
-            dynamic=bool(spec.get("dynamic", False))))
+            dynamic=bool(spec.get("dynamic", False)), items=_YAML_TYPES.get(spec.get("items", ""))))
     return ParameterSchema(*decls, checks=checks)

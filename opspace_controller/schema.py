@@ -30,8 +30,8 @@ SCHEMA = ParameterSchema(
       "coefficients / wrench of a sample before going on with the latest (counted)"),
     P("lockstep_wrench_delay", 0.006, unit="s", range=(0.0, 0.1), description="lockstep: use the latest wrench "
       "acquired <= t_k - this, once one acquired later has arrived (deterministic)"),
-    P("force_axes", [], description="base_link axes (0-2 force, 3-5 moment) force-controlled until a TaskSpec "
-      "arrives ([]: pure motion)"),
+    P("force_axes", [], items=int, description="base_link axes (0-2 force, 3-5 moment) force-controlled until a "
+      "TaskSpec arrives ([]: pure motion)"),
     P("lockstep_wrench_from", 0.2, unit="s", range=(0.0, 60.0), description="lockstep: plant time from which "
       "wrenches are used and waited for (before: none, e.g. the sensor driver's start-up tare)"),
     P("control", "active", choices=("active", "hold"), dynamic=True, description="hold: gravity compensation "

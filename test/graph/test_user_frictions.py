@@ -51,3 +51,27 @@ def test_typos_and_wrong_types_get_a_clear_answer(graph, domain_id):
                           "--ros-args", "-p", "kf_pp:=1.0"], env=dds_config.child_env(domain_id),
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "did you mean 'kf_p'" in bad.stderr, bad.stderr
+
+
+@pytest.mark.parametrize("executable", ["sim_plant", "force_sensor_driver", "torque_servo", "dynamics_coefficients",
+                                        "opspace_controller", "robot_state_publisher"])
+def test_a_parameter_dump_loads_back_into_the_node(graph, domain_id, tmp_path, executable):
+    """``fgraph param dump`` -> ``--params-file`` gives the node the same parameters (issue 35:
+    ``force_axes: [2]`` came back as ``[2.0]``, a double array the node then refused)."""
+    from force_graph.launch import run_fgraph
+    params = {"force_axes": [2]} if executable == "opspace_controller" else {}
+    proc = graph.start(executable, params=params)
+    graph.wait_for_nodes([f"/{executable}"], timeout=30)
+
+    def dump():
+        out = run_fgraph(["param", "dump", executable, "--timeout", "10"], domain_id, timeout=60)
+        assert out.returncode == 0, out.stderr
+        return out.stdout
+    first = dump()
+    graph.stop(proc)
+    (tmp_path / "dump.yaml").write_text(first)
+    again = graph.start(executable, params_file=str(tmp_path / "dump.yaml"), label=f"{executable}_again")
+    graph.wait_for_nodes([f"/{executable}"], timeout=30)
+    assert again.alive and dump() == first, again.output()
+    if params:
+        assert "force_axes: [2]" in first, first
