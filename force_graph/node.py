@@ -314,8 +314,10 @@ class Node:
         for src, dst in self.ros_args.topic_remaps(name):
             self._remaps[names.resolve(src, self.namespace, self.name)] = names.resolve(dst, self.namespace, self.name)
         overrides: dict[str, Any] = {}
+        unmatched = []
         for path in self.ros_args.params_files:
             overrides.update(ros_args.load_params_file(path, self.name, self.namespace))
+            unmatched.append(ros_args.unmatched_params_file(path, self.name, self.namespace))
         overrides.update(self.ros_args.params)
         overrides.update(self.ros_args.node_params.get(name, {}))
         overrides.update(parameter_overrides or {})
@@ -350,6 +352,8 @@ class Node:
         if self.executor in WAITSET_EXECUTORS:
             self._create_waitset()
         self.logger = Logger(self.fully_qualified_name, level=self.ros_args.log_level or "INFO")
+        for why in filter(None, unmatched):
+            self.logger.warn(why)
         if self.partition:
             self.logger.info(f"DDS partition '{self.partition}' ({qos_mod.ENV_PARTITION}): "
                              "invisible to ROS 2 tools, which use the default partition")

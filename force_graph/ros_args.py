@@ -210,6 +210,25 @@ def _flatten(prefix: str, value, into: dict) -> None:
         into[prefix] = value
 
 
+def _keys_for(node_name: str, namespace: str) -> list[str]:
+    fq = (namespace.rstrip("/") + "/" + node_name)
+    return ["/**", "**", node_name, fq, fq.lstrip("/")]
+
+
+def unmatched_params_file(path: Path, node_name: str, namespace: str = "/") -> str | None:
+    """Why a (valid) params file gives node ``namespace/node_name`` nothing: none of its entries
+    names the node (a typo such as ``opspace_control:``), with the close names; else None."""
+    import difflib
+    data = yaml_load(Path(path).read_text()) or {}
+    keys = _keys_for(node_name, namespace)
+    if not data or any(k in data for k in keys):
+        return None
+    typos = [str(k) for k in data if difflib.SequenceMatcher(None, str(k).strip("/"), node_name).ratio() >= 0.6]
+    return (f"params file '{path}' has no entry for node '{keys[3]}' (entries: {', '.join(map(str, data))}"
+            + "".join(f"; '{k}' looks like a typo of '{node_name}'" for k in typos)
+            + "): none of its parameters apply here")
+
+
 def load_params_file(path: Path, node_name: str, namespace: str = "/") -> dict[str, object]:
     """Parameters for one node from a ROS 2 params file (``/**`` first, then exact matches)."""
     try:
@@ -224,8 +243,7 @@ def load_params_file(path: Path, node_name: str, namespace: str = "/") -> dict[s
         return {}
     if not isinstance(data, dict):
         raise RosArgsError(f"params file '{path}': top level must map node names to 'ros__parameters'")
-    fq = (namespace.rstrip("/") + "/" + node_name)
-    keys = ["/**", "**", node_name, fq, fq.lstrip("/")]
+    keys = _keys_for(node_name, namespace)
     result: dict[str, object] = {}
     for key in keys:
         entry = data.get(key)

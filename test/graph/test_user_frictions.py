@@ -75,3 +75,13 @@ def test_a_parameter_dump_loads_back_into_the_node(graph, domain_id, tmp_path, e
     assert again.alive and dump() == first, again.output()
     if params:
         assert "force_axes: [2]" in first, first
+
+
+def test_a_params_file_entry_for_no_node_is_warned_about(graph, tmp_path):
+    """Issue 35: a params file whose top key names no node (``opspace_control:``) was silently ignored."""
+    f = tmp_path / "params.yaml"
+    f.write_text("opspace_control:\n  ros__parameters:\n    rate: 100.0\n")
+    proc = graph.start("opspace_controller", params_file=str(f))
+    graph.wait(lambda: any("publishes [" in line for line in proc.lines), 30, "the start-up line")
+    warned = [line for line in proc.lines if "[WARN]" in line and "has no entry for node" in line]
+    assert warned and "'opspace_control' looks like a typo of 'opspace_controller'" in warned[0], proc.output()
