@@ -216,7 +216,9 @@ def plot(r: dict, path) -> None:
     keys = sorted(st)
     t = np.array(keys) * 1e-9
     fig, ax = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    ax[0].plot(t, [st[k].force_command.force.z for k in keys], "k--", lw=0.8, label="commanded (in use)")
+    retreat = next(s.t for s in r["steps"] if s.what == "task_motion" and s.t > 0)
+    commanded = [st[k].force_command.force.z if k * 1e-9 < retreat else np.nan for k in keys]   # none after it
+    ax[0].plot(t, commanded, "k--", lw=0.8, label="commanded (until the retreat)")
     ax[0].plot(t, [st[k].wrench_measured.force.z for k in keys], label="measured (F/T sensor)")
     tk = sorted(ct)
     ax[0].plot(np.array(tk) * 1e-9, [-ct[k].normal_force for k in tk], lw=0.8, label="true contact force")
@@ -242,6 +244,24 @@ def plot(r: dict, path) -> None:
     plt.close(fig)
 
 
+def verdicts(s: dict) -> list[tuple[str, str, str, str]]:
+    """(claim, paper's figure, ours, verdict) for the demo's three claims against Khatib 1987."""
+    rise = s["force_step_rise_s"]
+    errors = [p["steady_error"] for p in s["phases"].values() if "steady_error" in p]
+    worst = max(errors) if errors else None
+    bounces = s["bounces_after_first_contact"]
+    return [
+        ("force step -10 -> -20 N, 10-90 % rise", f"< {PAPER['force_rise_s'] * 1e3:.0f} ms",
+         f"{rise * 1e3:.1f} ms" if rise else "not reached",
+         "meets" if rise is not None and rise < PAPER["force_rise_s"] else
+         "misses: a new force command is blended in over blend_time (0.1 s by default)"),
+        ("steady force error, worst phase", f"< {PAPER['steady_error']:.0%}",
+         f"{worst:.1%}" if worst is not None else "-",
+         "meets" if worst is not None and worst < PAPER["steady_error"] else "misses"),
+        ("bounces after the first contact", "none", str(bounces), "meets" if bounces == 0 else "misses"),
+    ]
+
+
 def report(s: dict) -> str:
     lines = ["phase                   samples  F_ref [N]  F_mean [N]  steady error  F std [N]"]
     for name, p in s["phases"].items():
@@ -250,13 +270,11 @@ def report(s: dict) -> str:
                          f"{p['steady_error']:12.1%} {p['force_std_n']:10.3f}")
         else:
             lines.append(f"{name:22s} {p['samples']:8d}")
-    rise = s["force_step_rise_s"]
-    lines += [f"bounces after the first contact (until the retreat): {s['bounces_after_first_contact']}",
-              f"x tracking error at the end of the slide: {s['slide_x_error_m'] * 1e3:.2f} mm",
-              "force step -10 -> -20 N, 10-90 % rise: " + (f"{rise * 1e3:.1f} ms" if rise else "not reached")
-              + " (the controller blends a new command over blend_time, 0.1 s by default)",
-              f"paper (Khatib 1987): force rise < {PAPER['force_rise_s'] * 1e3:.0f} ms, steady error < "
-              f"{PAPER['steady_error']:.0%}, bounce-free impact",
+    lines += [f"x tracking error at the end of the slide: {s['slide_x_error_m'] * 1e3:.2f} mm", "",
+              "against the paper (Khatib 1987 sec. IX, COSMOS on the PUMA 560):",
+              f"{'claim':32s} {'paper':>10s} {'ours':>10s}  verdict"]
+    lines += [f"{claim:32s} {paper:>10s} {ours:>10s}  {verdict}" for claim, paper, ours, verdict in verdicts(s)]
+    lines += ["",
               f"{s['plant_s']:.2f} s of plant time in {s['wall_s']:.1f} s wall (lockstep, real-time factor "
               f"{s['real_time_factor']:.2f}); bag: {s['recorder']['messages']} messages, "
               f"{s['recorder']['lost']} lost"]

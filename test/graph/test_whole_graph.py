@@ -33,6 +33,12 @@ def test_demo_task_short_meets_its_thresholds(demo):
     assert s["slide_x_error_m"] < 0.015, s            # the short slide (0.7 s for 4 cm) ends still settling
     assert s["recorder"]["lost"] == 0 and s["recorder"]["messages"] > 1000, s["recorder"]
     json.dumps(s, default=float)                     # the summary is serialisable as the demo writes it
+    text = force_task.report(s)                      # each claim against the paper with its verdict
+    rows = force_task.verdicts(s)
+    assert [v[0] for v in rows] == ["force step -10 -> -20 N, 10-90 % rise", "steady force error, worst phase",
+                                    "bounces after the first contact"]
+    assert all(v[3].startswith(("meets", "misses")) and v[0] in text and v[3] in text for v in rows), text
+    assert rows[2][3] == "meets"
 
 
 def test_two_demo_runs_are_bit_identical(demo, domain_id, tmp_path):
