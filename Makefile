@@ -31,12 +31,16 @@ test: setup
 	$(PY) -m pytest -q
 
 # Results that hang on numpy/scipy's OpenBLAS kernels (which differ from CPU to CPU) must hold under
-# other CPUs' kernels too: the graph and experiment layers and the worked examples (the golden-bag replay) under the oldest x86-64 set
-# (Prescott -> Katmai kernels, SSE3) and under the AVX2 set (Haswell); docs/topics.md "Reproducible where".
+# other CPUs' kernels too: every test that asserts on floating-point results of a run (the experiment
+# layer, the worked examples with the golden-bag replay, the lockstep graph runs) under the oldest
+# x86-64 set (Prescott -> Katmai kernels, SSE3) and the AVX2 set (Haswell); docs/topics.md "Reproducible where".
 PORTABLE_CORES ?= Prescott Haswell
+PORTABLE_TESTS ?= test/experiments examples/tests test/graph/test_whole_graph.py \
+	test/graph/test_torque_servo_node_graph.py test/graph/test_torque_servo_arm_graph.py \
+	test/graph/test_opspace_press_graph.py test/graph/test_fgraph_up_lockstep.py
 test-portable: setup
 	@for core in $(PORTABLE_CORES); do echo "== OPENBLAS_CORETYPE=$$core"; \
-	  OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q test/graph test/experiments examples/tests || exit 1; done
+	  OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q $(PORTABLE_TESTS) || exit 1; done
 
 # The unit layer only: pure tests of each package, no processes (under 30 s).
 test-fast: setup
