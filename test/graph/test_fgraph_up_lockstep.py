@@ -13,7 +13,6 @@ import threading
 import time
 
 import numpy as np
-import pytest
 
 from force_graph import dds_config, qos
 from force_graph.clock import stamp_to_ns
@@ -24,21 +23,25 @@ MIN_RTF = 0.1
 """Plant seconds per wall second the lockstep graph keeps at least (stalled at a7a54f0: 0.03)."""
 
 
-def _pub(domain_id: int, header: str) -> str:
+def _pub(domain_id: int, header: str, fz: float = -10.0) -> str:
     out = subprocess.run(fgraph_argv("topic", "pub", "-1", "/opspace/force_command", "geometry_msgs/msg/WrenchStamped",
-                                     "{header: %s, wrench: {force: {z: -10.0}}}" % header, "-w", "1"),
+                                     "{header: %s, wrench: {force: {z: %g}}}" % (header, fz), "-w", "1"),
                          env=dds_config.child_env(domain_id), text=True, capture_output=True, timeout=60)
     assert out.returncode == 0, out.stdout + out.stderr
     return out.stdout
 
 
-@pytest.mark.parametrize("header", ["{frame_id: base_link}", "auto"], ids=["stamp0", "header_auto"])
-def test_lockstep_graph_steps_and_presses_with_a_hand_typed_force(domain_id, header):
+def test_lockstep_graph_steps_and_presses_with_hand_typed_forces(domain_id):
+    """One graph run: -10 N typed with stamp 0 (the tool 2 cm above the plane: it travels, touches,
+    settles; 3.5 s of plant time), then -15 N with ``header: auto`` (stamped with the graph's /clock;
+    3 s), each judged over its last second of ground truth; then a force in
+    an unknown frame, which opspace_controller refuses and ``fgraph up`` shows on its terminal."""
     up = subprocess.Popen(fgraph_argv("up", "--mode", "lockstep", "--duration", "120"),
                           env=dds_config.child_env(domain_id), text=True,
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     shown: list[str] = []
     threading.Thread(target=lambda: shown.extend(up.stdout), daemon=True).start()     # its terminal
+    pressed = {}
     try:
         with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
             clock, contact, diag = [0], [], {}
@@ -51,16 +54,18 @@ def test_lockstep_graph_steps_and_presses_with_a_hand_typed_force(domain_id, hea
             probe.spin(until=lambda: clock[0] >= int(0.3e9), timeout=90)
             assert clock[0] >= int(0.3e9), f"the graph never reached 0.3 s of plant time; diagnostics {diag}"
             w0, c0 = time.monotonic(), clock[0]
-            out = _pub(domain_id, header)
-            if header == "auto":                       # stamped on the graph's clock, not the wall clock
-                assert "stamping with the graph's /clock" in out, out
-            t_pub = clock[0]
-            probe.spin(until=lambda: clock[0] >= t_pub + int(2.7e9), timeout=60)
+            for header, fz, hold in (("{frame_id: base_link}", -10.0, 3.5), ("auto", -15.0, 3.0)):
+                out = _pub(domain_id, header, fz)
+                if header == "auto":                   # stamped on the graph's clock, not the wall clock
+                    assert "stamping with the graph's /clock" in out, out
+                probe.spin(timeout=0.1)                # the clock as it is now, after the publish
+                t_pub = clock[0]
+                probe.spin(until=lambda: clock[0] >= t_pub + int(hold * 1e9), timeout=60)
+                waits = {n: d.get("waiting_for") for n, d in diag.items() if d.get("waiting_for")}
+                assert clock[0] >= t_pub + int(hold * 1e9), (clock[0], waits)
+                pressed[fz] = [f for t, f in contact if t >= clock[0] - int(1e9)]
             rtf = (clock[0] - c0) * 1e-9 / (time.monotonic() - w0)
-            waits = {n: d.get("waiting_for") for n, d in diag.items() if d.get("waiting_for")}
-            assert clock[0] >= t_pub + int(2.7e9) and clock[0] >= int(3e9), (clock[0], waits)
             assert rtf >= MIN_RTF, (rtf, waits)
-            last = [f for t, f in contact if t >= clock[0] - int(1e9)]
             # a command the graph refuses is said on fgraph up's terminal, by the node that refused it
             _pub(domain_id, "{frame_id: world_link}")
             probe.spin(until=lambda: any("[opspace_controller]" in x and "world_link" in x for x in shown), timeout=20)
@@ -70,5 +75,6 @@ def test_lockstep_graph_steps_and_presses_with_a_hand_typed_force(domain_id, hea
     log = "".join(shown)
     assert up.returncode == 0, log[-3000:]
     assert any(x.startswith("[opspace_controller] [WARN]") and "world_link" in x for x in shown), log[-3000:]
-    assert len(last) > 100 and abs(np.mean(last) - 10.0) < 1.0, (len(last), np.mean(last) if last else None)
-    assert np.min(last) > 8.0 and np.max(last) < 12.0, (np.min(last), np.max(last))
+    for fz, last in pressed.items():
+        assert len(last) > 100 and abs(np.mean(last) + fz) < 1.0, (fz, len(last), np.mean(last) if last else None)
+        assert abs(np.min(last) + fz) < 2.0 and abs(np.max(last) + fz) < 2.0, (fz, np.min(last), np.max(last))
