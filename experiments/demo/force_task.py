@@ -272,8 +272,8 @@ def report(s: dict) -> str:
             lines.append(f"{name:22s} {p['samples']:8d}")
     lines += [f"x tracking error at the end of the slide: {s['slide_x_error_m'] * 1e3:.2f} mm", "",
               "against the paper (Khatib 1987 sec. IX, COSMOS on the PUMA 560):",
-              f"{'claim':32s} {'paper':>10s} {'ours':>10s}  verdict"]
-    lines += [f"{claim:32s} {paper:>10s} {ours:>10s}  {verdict}" for claim, paper, ours, verdict in verdicts(s)]
+              f"{'claim':38s} {'paper':>9s} {'ours':>10s}  verdict"]
+    lines += [f"{claim:38s} {paper:>9s} {ours:>10s}  {verdict}" for claim, paper, ours, verdict in verdicts(s)]
     lines += ["",
               f"{s['plant_s']:.2f} s of plant time in {s['wall_s']:.1f} s wall (lockstep, real-time factor "
               f"{s['real_time_factor']:.2f}); bag: {s['recorder']['messages']} messages, "
