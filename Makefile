@@ -28,7 +28,7 @@ demo-fig9: setup
 	$(PY) -m experiments.pfeffer1989.demo --out $(OUT)/demo_fig9
 
 test: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 # Results that hang on numpy/scipy's OpenBLAS kernels (which differ from CPU to CPU) must hold under
 # other CPUs' kernels too: every test that asserts on floating-point results of a run (the experiment
