@@ -1,7 +1,7 @@
 """How far results move across CPUs: the same runs under several OpenBLAS kernel sets.
 
     .venv/bin/python bench/kernel_spread.py report [--cores Prescott,Nehalem,Sandybridge,Haswell]
-                                                    [--only khatib1987/fig4,...] [--jobs 2] [--out DIR]
+                                                    [--only khatib1987/fig4,...] [--jobs 2] [--out DIR] [--reuse]
     .venv/bin/python bench/kernel_spread.py replay [--cores ...] [--out DIR]
 
 numpy and scipy ship one OpenBLAS built for every x86-64 core (DYNAMIC_ARCH); at start-up it picks
@@ -71,7 +71,7 @@ def producer_argv(p: report.Producer, results: Path) -> list[str]:
     return argv
 
 
-def run_report(cores, only, jobs: int, out: Path) -> str:
+def run_report(cores, only, jobs: int, out: Path, reuse: bool = False) -> str:
     producers = [p for f, p in report.PRODUCERS.items() if f not in TIMING and (not only or f in only)]
     work = [(c, p) for c in cores for p in producers]
     t0 = time.monotonic()
@@ -82,6 +82,8 @@ def run_report(cores, only, jobs: int, out: Path) -> str:
     def one(item):
         core, p = item
         results = out / core / "results"
+        if reuse and any((results / p.folder).glob("*.json")):
+            return 0                                  # --reuse: this kernel set's run of it is there
         log = out / core / "logs" / (p.folder.replace("/", "_") + ".log")
         log.parent.mkdir(parents=True, exist_ok=True)
         t = time.monotonic()
@@ -149,12 +151,13 @@ def main(argv=None) -> int:
     ap.add_argument("--cores", default=",".join(CORES), help="OPENBLAS_CORETYPE values, comma-separated")
     ap.add_argument("--only", default="", help="report: these producer folders only (comma-separated)")
     ap.add_argument("--jobs", type=int, default=2, help="report: runs in parallel (default 2)")
+    ap.add_argument("--reuse", action="store_true", help="report: keep the results an earlier run left in --out")
     ap.add_argument("--out", type=Path, default=REPO / "out" / "bench" / "kernel_spread")
     a = ap.parse_args(argv)
     cores = [c for c in a.cores.split(",") if c]
     only = {f for f in a.only.split(",") if f}
     dds_config.ensure_config()
-    text = run_report(cores, only, a.jobs, a.out) if a.what == "report" else run_replay(cores, a.out)
+    text = run_report(cores, only, a.jobs, a.out, a.reuse) if a.what == "report" else run_replay(cores, a.out)
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.what}.md").write_text(text)
     print(text)
