@@ -23,28 +23,30 @@ def test_tare_service_refused_while_a_tare_runs(graph, domain_id):
 
 
 def test_sim_plant_pause_holds_the_state_and_reset_returns(graph, domain_id):
-    graph.start("sim_plant", params={"mode": "realtime", "robot": "rig_free"})
+    """Lockstep, so the rule is judged per plant period and not against the machine's speed: the
+    probe answers every state with 3 V on the free link; paused, the plant still answers (states go
+    on, stamped) but holds its state; reset returns to q0, still held while paused."""
+    graph.start("sim_plant", params={"mode": "lockstep", "robot": "rig_free"})
     with Node("probe", domain_id=domain_id, install_signal_handlers=False) as probe:
         states = []
         probe.create_subscription("sensor_msgs/msg/JointState", "/joint_states", states.append)
         cmd = probe.create_publisher("force_graph_msgs/msg/ActuatorCommand", "/actuator_command")
 
-        def push(_=None):                       # 3 V on the free link, freshly stamped, every state
+        def push(state):                        # 3 V on the free link, answering this very state
             m = cmd.msg_type(name=["joint3"], voltage=[3.0])
-            ns_to_stamp(probe.clock.now_ns(), m.header.stamp)
+            m.header.stamp = state.header.stamp
             cmd.publish(m)
         probe.create_subscription("sensor_msgs/msg/JointState", "/joint_states", push)
-        probe.spin(until=lambda: len(states) > 200, timeout=20)
+        probe.spin(until=lambda: len(states) > 200, timeout=30)
         assert abs(states[-1].position[0] - states[0].position[0]) > 1e-3       # it moves
         r = _call(probe, "std_srvs/srv/SetBool", "/sim_plant/pause", data=True)
         assert r.success and r.message == "paused"
         n = len(states)
-        probe.spin(until=lambda: len(states) > n + 100, timeout=10)
+        probe.spin(until=lambda: len(states) > n + 100, timeout=30)
         held = {round(s.position[0], 12) for s in states[-60:]}     # (samples in flight at the reply still move)
         assert len(held) == 1, held                                               # paused: state held
         r = _call(probe, "std_srvs/srv/Trigger", "/sim_plant/reset")
         assert r.success
-        # states published before the reset may still be queued at a loaded probe: wait for q0, then it stays
         probe.spin(until=lambda: abs(states[-1].position[0]) < 1e-3, timeout=10)
         assert abs(states[-1].position[0]) < 1e-3                                 # back at q0 = 0
         n = len(states)
