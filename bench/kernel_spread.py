@@ -64,7 +64,7 @@ def _env(core: str, domain: int | None = None) -> dict:
 def producer_argv(p: report.Producer, results: Path) -> list[str]:
     """The producer's command with its outputs moved under ``results``."""
     argv = [sys.executable if a == "python" else a for a in shlex.split(p.command)]
-    argv = [a.replace("docs/experiments/results", str(results)).replace("out/", f"{results.parent}/out/")
+    argv = [f"{results.parent}/{a}" if a.startswith("out/") else a.replace("docs/experiments/results", str(results))
             for a in argv]
     if "--capture" in argv:
         argv += ["--results", str(results)]
