@@ -79,7 +79,7 @@ def _window(act, lo_s=0.6, hi_s=1.1):
     return ks, np.array([d[k * PERIOD_NS] for k in ks])
 
 
-@pytest.mark.timing      # the 5 % rms comparison hangs on discovery timing: 7.9 % beside a busy process
+@pytest.mark.timing      # the 5 % rms comparison hangs on discovery timing: 7.9-12.6 % beside busy processes
 @pytest.mark.skipif(os.geteuid() != 0, reason="network namespaces need root (ip netns add)")
 def test_torque_loop_across_three_namespaces_matches_one_host_and_a_cut_trips_the_watchdog(domain_id, tmp_path):
     # ---- one host (loopback) --------------------------------------------------------------------
