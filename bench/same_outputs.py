@@ -7,8 +7,8 @@
 ``DIR/demo`` and the golden-bag replay test (``examples/tests/test_bag_replay.py``), then writes
 ``DIR/snapshot.json``: the demo's ``summary.json`` less what hangs on the wall clock (``wall_s``,
 ``real_time_factor``, and ``recorder``, whose message count includes the steady-timer ``/diagnostics``),
-the count and SHA-256 of the CDR payloads of each command topic of the bag in the order they were
-recorded (one writer per topic), and the replay's largest difference from the committed bag.
+the count and SHA-256 of the CDR payloads of each command topic of the bag stamped within the demo's
+plant time, in the order they were recorded (one writer per topic), and the replay's largest difference from the committed bag.
 Run it at the commit before a refactor and after it, on the same machine and wheels; across CPUs the
 numbers move in their last bits (docs/topics.md, "Reproducible where").
 """
@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import struct
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -32,10 +33,19 @@ WALL_KEYS = ("wall_s", "real_time_factor", "recorder")
 REPLAY_TEST = "examples/tests/test_bag_replay.py"
 
 
-def topic_digests(bag_dir: Path) -> dict[str, dict]:
-    """Per topic: message count and SHA-256 of the payloads, concatenated in recorded order."""
+def header_stamp_ns(cdr: bytes) -> int:
+    """``header.stamp`` of a little-endian plain-CDR message whose first field is a std_msgs/Header."""
+    sec, nanosec = struct.unpack_from("<iI", cdr, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def topic_digests(bag_dir: Path, until_ns: int) -> dict[str, dict]:
+    """Per topic: message count and SHA-256 of the payloads stamped up to ``until_ns``, concatenated in
+    recorded order (what comes after the demo's plant time hangs on when the recorder stopped)."""
     out = {t: {"count": 0, "sha256": hashlib.sha256()} for t in TOPICS}
     for m in bag.read_raw(bag_dir, TOPICS):
+        if header_stamp_ns(m.data) > until_ns:
+            continue
         out[m.topic]["count"] += 1
         out[m.topic]["sha256"].update(m.data)
     return {t: {"count": d["count"], "sha256": d["sha256"].hexdigest()} for t, d in out.items()}
@@ -45,7 +55,7 @@ def replay_max_diff(folder: Path) -> float:
     """The golden replay test's largest command difference from the committed bag [V]."""
     xml = folder / "replay.xml"
     subprocess.run([sys.executable, "-m", "pytest", "-q", REPLAY_TEST, "-p", "no:cacheprovider",
-                    f"--junitxml={xml}"], cwd=REPO, check=True)
+                    "-o", "junit_family=legacy", f"--junitxml={xml}"], cwd=REPO, check=True)
     prop = ET.parse(xml).find(".//property[@name='max_command_diff_V']")
     return float(prop.get("value"))
 
@@ -56,7 +66,7 @@ def snapshot(folder: Path) -> dict:
                    cwd=REPO, check=True)
     summary = json.loads((folder / "demo" / "summary.json").read_text())
     snap = {"summary": {k: v for k, v in summary.items() if k not in WALL_KEYS},
-            "topics": topic_digests(folder / "demo" / "bag"),
+            "topics": topic_digests(folder / "demo" / "bag", int(round(summary["plant_s"] * 1e9))),
             "replay_max_command_diff_V": replay_max_diff(folder)}
     (folder / "snapshot.json").write_text(json.dumps(snap, indent=2, sort_keys=True))
     return snap
