@@ -47,7 +47,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from force_graph import progress, qos  # noqa: E402
-from force_graph.bringup import REALTIME  # noqa: E402
+from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
 
@@ -256,7 +256,7 @@ def main() -> int:
     ap.add_argument("--no-recorder", action="store_true", help="without fgraph bag record")
     ap.add_argument("--no-baselines", action="store_true", help="skip the hop / UDP / ddsperf baselines")
     ap.add_argument("--fifo", action="store_true", help="each node at fgraph up's SCHED_FIFO priority "
-                    "(force_graph.bringup.REALTIME; refused without the privilege, as the nodes' warnings say)")
+                    "(force_graph_bringup.up.REALTIME; refused without the privilege, as the nodes' warnings say)")
     ap.add_argument("--out", type=Path, default=Path("out/bench/graph_rates"), help="output directory")
     args = ap.parse_args()
     out = args.out

@@ -5,7 +5,7 @@ prints and writes (``--out``, default out/bench/soak/soak.json) what a long run 
   (``late_command_periods / steps``), periods at 0 V for want of a fresh command (the amplifier
   watchdog, ``stale_command_periods``), the servo's missed samples and timer overruns, torque_servo
   watchdog trips, sim_plant's dropped periods (real-time factor < 1).  Nodes run with the
-  realtime priorities of `fgraph up` (force_graph.bringup.REALTIME);
+  realtime priorities of `fgraph up` (force_graph_bringup.up.REALTIME);
 - latency: probe receive time - ActuatorCommand stamp (the system-clock stamp of the sensor sample it
   answers): sensor sample -> command received, p50 / p99 / max;
 - memory: RSS of every node process from /proc/<pid>/status each ``--sample-period``; growth per
@@ -34,9 +34,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from experiments.common.commanders import commander_argv  # noqa: E402
+from force_graph_bringup.commanders import commander_argv  # noqa: E402
 from experiments.common.output import DEFAULT_ROOT, out_dir  # noqa: E402
-from force_graph.bringup import REALTIME  # noqa: E402
+from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.fault_inject import DiagnosticsWatch, rss_bytes  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402

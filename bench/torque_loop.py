@@ -29,11 +29,11 @@ import numpy as np
 
 
 from force_graph import progress  # noqa: E402
-from force_graph.bringup import REALTIME  # noqa: E402
+from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.launch import Graph  # noqa: E402
 from force_graph.node import Node  # noqa: E402
-from experiments.common.commanders import commander_argv  # noqa: E402
+from force_graph_bringup.commanders import commander_argv  # noqa: E402
 
 
 TRIGGERS = {

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from experiments.pfeffer1989 import full_arm as xa
-from force_graph.bringup import Q_START
+from robot_models import PUMA560_Q_TOOL_DOWN as Q_START
 from sim_plant.plant import Plant, PlantConfig
 from sim_plant.torque_sensor import TorqueSensorParams
 from torque_servo import full_arm as fa

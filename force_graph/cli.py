@@ -24,7 +24,7 @@ import time
 import yaml
 
 from . import dds_config, msgs, names, parent, qos as qos_mod, ros_args
-from . import cli_services, pipes, registry
+from . import cli_services, pipes, plugins
 
 EXIT_USAGE = 2
 #: Fastest ``topic pub`` rate [Hz]: a node timer publishing from Python keeps up to about
@@ -405,9 +405,9 @@ def cmd_interface_show(args) -> int:
 
 
 def cmd_run(args, rest: list[str]) -> int:
-    target = registry.NODES.get(args.node)
+    target = plugins.nodes().get(args.node)
     if target is None:
-        raise CliError(f"unknown node '{args.node}' (known: {', '.join(sorted(registry.NODES))})")
+        raise CliError(f"unknown node '{args.node}' (known: {', '.join(sorted(plugins.nodes()))})")
     module, func = target.split(":")
     return int(getattr(importlib.import_module(module), func)(rest) or 0)
 
@@ -512,10 +512,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                                                              required=True)
         bag_cli.add_parsers(bag)
     cli_services.add_subparsers(sub)                  # param, service, bridge
-    # heavy verbs are dispatched in main() before parsing (they import the robot data and the graph)
-    sub.add_parser("up", add_help=False, help="start the whole force-control graph (fgraph up --help)")
-    sub.add_parser("impedance-limits", add_help=False,
-                   help="Lawrence 1988 achievable impedance (fgraph impedance-limits --help)")
+    # verbs of the packages above the runtime (entry points force_graph.verbs, e.g. up, impedance-limits)
+    # are dispatched in main() before parsing: they import the robot data and the graph
+    for verb in sorted(plugins.group(plugins.VERBS)):
+        sub.add_parser(verb, add_help=False, help=f"{plugins.summary(plugins.VERBS, verb)} (fgraph {verb} --help)")
     return p
 
 
@@ -532,12 +532,8 @@ def _main(argv: list[str] | None = None) -> int:
     parent.die_with_parent()
     dds_config.ensure_config()
     parser = build_parser()
-    if argv[:1] == ["impedance-limits"]:
-        from experiments.lawrence1988 import impedance_limits  # heavy: numpy, scipy, the robot data
-        return impedance_limits.main(argv[1:])
-    if argv[:1] == ["up"]:
-        from . import bringup                                   # heavy: starts the graph
-        return bringup.main(argv[1:])
+    if argv[:1] and argv[0] in plugins.group(plugins.VERBS):
+        return int(plugins.load(plugins.VERBS, argv[0])(argv[1:]) or 0)
     if argv[:1] == ["run"]:
         if len(argv) < 2 or argv[1].startswith("-"):
             parser.parse_args(argv)  # prints usage / help

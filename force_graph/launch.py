@@ -26,7 +26,7 @@ from typing import Callable
 
 import yaml
 
-from . import dds_config, parent, registry
+from . import dds_config, parent, plugins
 
 
 class LaunchError(RuntimeError):
@@ -63,9 +63,9 @@ def node_argv(executable: str, params: dict | None = None, remaps: dict | None =
               extra: list[str] | None = None) -> list[str]:
     """Command line running a node with this Python: a registered executable name, or any
     ``"module:function"`` entry point taking argv (e.g. an experiment's helper node)."""
-    target = registry.NODES.get(executable) or (executable if ":" in executable else None)
+    target = plugins.nodes().get(executable) or (executable if ":" in executable else None)
     if target is None:
-        raise LaunchError(f"unknown node executable '{executable}' (known: {', '.join(sorted(registry.NODES))})")
+        raise LaunchError(f"unknown node executable '{executable}' (known: {', '.join(sorted(plugins.nodes()))})")
     module, func = target.split(":")
     argv = [sys.executable, "-c", f"import sys; from {module} import {func} as m; sys.exit(m(sys.argv[1:]))"]
     argv += list(extra or [])

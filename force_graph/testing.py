@@ -24,7 +24,7 @@ from typing import Any, Callable
 
 import pytest
 
-from . import dds_config
+from . import dds_config, plugins
 
 # Domain ids 1..200 from a pid-dependent offset, so that two concurrent test runs rarely collide.
 _ids = itertools.count((os.getpid() % 97) * 2)
@@ -84,7 +84,7 @@ class TestGraph:
     def up(self, preset: str = "paper", mode: str = "lockstep", config=None, timeout: float = 60.0) -> dict:
         """The whole graph as ``fgraph up --preset P --mode M [--config C]`` starts it (the plant last,
         stepping at once in lockstep); returns the parameters each node was given."""
-        from . import bringup
+        bringup = plugins.load(plugins.BRINGUP, "graph")      # force_graph_bringup.up, above the runtime
         params = bringup.graph_parameters(preset, config, mode)
         bringup.start_nodes(self._g, params, timeout=timeout)
         bringup.wait_up(self._g, timeout=timeout)

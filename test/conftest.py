@@ -1,4 +1,4 @@
-"""Layer marks for test/ (unit, graph, experiments); the fixtures are the installed plugin's."""
+"""Layer marks for test/ (unit, graph, experiments, faults); the fixtures are the installed plugin's."""
 
 import sys
 from pathlib import Path
@@ -14,13 +14,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # from force_graph's pytest plugin (force_graph/testing.py, entry point pytest11), as for any user.
 
 
-_LAYERS = {"unit": "unit", "graph": "graph", "experiments": "experiments"}
+_LAYERS = ("unit", "graph", "experiments", "faults")
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark each test with its layer (test/unit, test/graph, test/experiments): ``-m unit`` etc."""
+    """Mark each test with its layer (test/unit, test/graph, test/experiments, test/faults): ``-m unit`` etc."""
     for item in items:
         parts = item.path.relative_to(config.rootpath).parts
         layer = parts[1] if len(parts) > 2 and parts[0] == "test" else None
         if layer in _LAYERS:
-            item.add_marker(getattr(pytest.mark, _LAYERS[layer]))
+            item.add_marker(getattr(pytest.mark, layer))

@@ -36,7 +36,7 @@ from force_graph import progress, qos
 from force_graph.clock import stamp_to_ns
 from force_graph.launch import Graph
 from force_graph.node import Node, main_wrapper
-from experiments.common.commanders import SquareWaveCommander, commander_argv
+from force_graph_bringup.commanders import SquareWaveCommander, commander_argv
 from experiments.common.metrics import step_metrics
 from experiments.common.output import REPO, add_out_argument, out_dir
 from experiments.pfeffer1989.full_arm import (FIG9_AMPLITUDES_NM, ArmTrace, LawFactory, arm_configs,

@@ -41,7 +41,7 @@ from force_graph.bag.reader import to_arrays
 from force_graph.launch import Graph, fgraph_argv
 from force_graph.node import Node
 from torque_servo.actuator_model import ActuatorParams
-from experiments.common.commanders import AMPLITUDE, HALF_PERIOD, PERIOD, commander_argv
+from force_graph_bringup.commanders import AMPLITUDE, HALF_PERIOD, PERIOD, commander_argv
 from experiments.common.metrics import step_metrics
 from experiments.common.output import REPO, add_out_argument, out_dir
 from experiments.pfeffer1989.rig import PAPER_FIG9, fig9_metrics

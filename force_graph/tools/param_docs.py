@@ -14,11 +14,11 @@ import importlib
 import io
 import sys
 
-from force_graph import registry
+from force_graph import plugins
 
 
 def node_help(name: str) -> str:
-    module, func = registry.NODES[name].split(":")
+    module, func = plugins.nodes()[name].split(":")
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         rc = getattr(importlib.import_module(module), func)(["--help"])
@@ -63,7 +63,7 @@ def main() -> int:
           "(`NODE --help` prints the same table). Set them with `--ros-args -p name:=value` or a "
           "`--params-file` in the ROS 2 layout.\n")
     print(PARAMS_FILE_EXAMPLE)
-    for name in sorted(registry.NODES):
+    for name in sorted(plugins.nodes()):
         text = node_help(name)
         desc = [l for l in text.split("\n\n")[1:2]]
         table = text.split("parameters:\n", 1)[1].strip()

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from experiments.khatib1987 import inprocess as ip
-from force_graph.bringup import Q_START
+from robot_models import PUMA560_Q_TOOL_DOWN as Q_START
 
 HALF_PERIOD = 0.5 * ip.PERIOD
 

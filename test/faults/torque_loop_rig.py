@@ -10,7 +10,7 @@ import re
 import signal
 from pathlib import Path
 
-from experiments.common.commanders import commander_argv
+from force_graph_bringup.commanders import commander_argv
 from force_graph import bag
 from force_graph.clock import stamp_to_ns
 from force_graph.fault_inject import DiagnosticsWatch

@@ -5,7 +5,7 @@ commander drives it; ``~/arm true`` (SetBool) is refused; a wrong token through
 one arms it, and from then on the commands reach the amplifier."""
 import numpy as np
 
-from force_graph import bringup
+from force_graph_bringup import up as bringup
 from force_graph.clock import ns_to_stamp
 from force_graph.launch import run_fgraph
 from force_graph.node import Node

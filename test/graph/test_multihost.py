@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from experiments.common.commanders import commander_argv
+from force_graph_bringup.commanders import commander_argv
 from force_graph import bag
 from force_graph.clock import stamp_to_ns
 from force_graph.launch import Graph, fgraph_argv, node_argv

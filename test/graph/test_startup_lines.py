@@ -3,9 +3,9 @@ publishes and subscribes and what it waits for (force_graph.startup.announce) --
 dynamics_coefficients silent and opspace_controller saying only 'holding: no wrench'."""
 import pytest
 
-from force_graph import registry
+from force_graph import plugins
 
-GRAPH_NODES = [n for n in registry.NODES if n not in ("wrench_talker", "wrench_listener", "square_wave_commander")]
+GRAPH_NODES = [n for n in plugins.nodes() if n not in ("wrench_talker", "wrench_listener", "square_wave_commander")]
 
 
 @pytest.mark.parametrize("executable", GRAPH_NODES)

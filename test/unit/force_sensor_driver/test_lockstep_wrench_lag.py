@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from force_graph import bringup
+from force_graph_bringup import up as bringup
 from force_graph.params import Parameters, load_schema
 from force_sensor_driver.acquisition import worst_wrench_lag_s
 from force_sensor_driver.decimation import parse_decimation

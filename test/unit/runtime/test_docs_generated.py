@@ -4,7 +4,7 @@ import contextlib
 import io
 from pathlib import Path
 
-from force_graph import registry
+from force_graph import plugins
 from force_graph.tools import param_docs
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -23,7 +23,7 @@ def test_topics_doc_names_every_node_and_project_message():
     from force_graph import msgs
     for name in msgs.project_types():
         assert name in text, f"{name} missing from docs/topics.md"
-    for node in registry.NODES:
+    for node in plugins.nodes():
         if node.startswith("wrench_"):
             continue  # examples, not part of the control graph
         assert node in text, f"node {node} missing from docs/topics.md"

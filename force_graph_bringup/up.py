@@ -8,7 +8,7 @@ torque_servo, dynamics_coefficients, opspace_controller, optionally ``fgraph bag
 Foxglove bridge), waits until each is alive and its topics are matched, shows a live status line
 (rates, control phase, measured force) and every node's WARN and ERROR lines, and on Ctrl-C (or
 ``--duration`` after it is up) stops exactly what it started.  Presets
-(``force_graph/presets/*.yaml``) and ``--config`` use the ROS 2 params-file layout
+(``force_graph_bringup/presets/*.yaml``) and ``--config`` use the ROS 2 params-file layout
 (``node: ros__parameters: {...}``); the config overrides the preset.
 ``--mode lockstep`` runs the graph on sim time, deterministic, as fast as the machine allows.
 A torque_servo ``arm_token`` in the preset or config starts the servo disarmed (0 V); once the graph is
@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import dds_config, qos
-from .launch import Graph, LaunchError, fgraph_argv
-from .node import Node
-from .ros_args import RosArgsError, load_params_file
-from robot_models import ToolParams, puma560
+from force_graph import dds_config, qos
+from force_graph.launch import Graph, LaunchError, fgraph_argv
+from force_graph.node import Node
+from force_graph.ros_args import RosArgsError, load_params_file
+from robot_models import PUMA560_Q_TOOL_DOWN, ToolParams, puma560
 from robot_models.wrist_frames import WristFrames
 
 PRESETS = Path(__file__).with_name("presets")
@@ -39,8 +39,8 @@ FORWARDED = ("[WARN]", "[ERROR]", "[FATAL]")
 NODES = ("sim_plant", "force_sensor_driver", "torque_servo", "dynamics_coefficients", "opspace_controller")
 CONTACT_GAP = 0.02
 """Default: the contact plane this far below the tool tip at the start posture [m]."""
-Q_START = [0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0]
-"""Start posture [rad]: Corke's qn with the wrist bent so the tool (tool0 z) points straight down."""
+Q_START = [float(q) for q in PUMA560_Q_TOOL_DOWN]
+"""Start posture [rad] (robot data): Corke's qn with the wrist bent so the tool (tool0 z) points down."""
 LOCKSTEP = {"sim_plant": {"mode": "lockstep", "lockstep_timeout": 10.0},
             "force_sensor_driver": {"use_sim_time": True},
             "torque_servo": {"mode": "lockstep", "lockstep_command_wait": 10.0},
@@ -108,7 +108,7 @@ def wait_up(g: Graph, timeout: float = 60.0) -> None:
 def arm_servo(params: dict[str, dict], node: Node, timeout: float = 10.0) -> str | None:
     """Arm torque_servo with the ``arm_token`` of its parameters (force_graph_msgs/srv/Arm on
     ``/torque_servo/arm_with_token``); None if no token is configured, else the line to print."""
-    from .services import ServiceTimeout
+    from force_graph.services import ServiceTimeout
     token = params.get("torque_servo", {}).get("arm_token", "")
     if not token:
         return None

@@ -1,4 +1,4 @@
-"""Commanders used by experiments: nodes that answer each joint_states sample with a torque command,
+"""Commanders for experiments and tests: nodes that answer each joint_states sample with a torque command,
 like an outer-loop controller answering the same sample (so lockstep runs are deterministic).
 
 ``square_wave_commander`` (console script): Pfeffer, Khatib & Hake 1989 Fig 9's +-A square wave.
@@ -65,7 +65,7 @@ def commander_main(argv=None) -> int:
     return main_wrapper(lambda a: SquareWaveCommander(a), argv)
 
 
-def commander_argv(namespace: str, params: dict, module: str = "experiments.common.commanders") -> list[str]:
+def commander_argv(namespace: str, params: dict, module: str = "force_graph_bringup.commanders") -> list[str]:
     """Command line running ``module.commander_main`` in namespace ``namespace`` with ``params`` (-p)."""
     return node_argv(f"{module}:commander_main", params=params, namespace=namespace or None)
 
