@@ -10,6 +10,7 @@ import ast
 import functools
 import importlib
 import importlib.util
+import re
 from importlib.metadata import entry_points
 
 NODES, VERBS, BRINGUP = "force_graph.nodes", "force_graph.verbs", "force_graph.bringup"
@@ -44,4 +45,5 @@ def summary(group_name: str, name: str) -> str:
             doc = ast.get_docstring(ast.parse(f.read())) or ""
     except (OSError, TypeError, SyntaxError):
         return ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
+    first = doc.strip().splitlines()[0] if doc.strip() else ""
+    return re.sub(r"^``[^`]+``:\s*", "", first)          # "``fgraph up``: bring ..." -> "bring ..."
