@@ -27,8 +27,12 @@ demo: setup
 demo-fig9: setup
 	$(PY) -m experiments.pfeffer1989.demo --out $(OUT)/demo_fig9
 
+# Two pytest-xdist workers, a test file to each in turn (a module's shared graph runs stay in one
+# worker); each worker has its own DDS domains (force_graph/testing.py). TEST_WORKERS=0: one process.
+TEST_WORKERS ?= 2
+XDIST = $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile)
 test: setup
-	$(PY) -m pytest -q --durations=15
+	$(PY) -m pytest -q $(XDIST) --durations=15
 
 # Results that hang on numpy/scipy's OpenBLAS kernels (which differ from CPU to CPU) must hold under
 # other CPUs' kernels too: every test that asserts on floating-point results of a run (the experiment
@@ -40,7 +44,7 @@ PORTABLE_TESTS ?= test/experiments examples/tests test/graph/test_whole_graph.py
 	test/graph/test_opspace_press_graph.py test/graph/test_fgraph_up_lockstep.py
 test-portable: setup
 	@for core in $(PORTABLE_CORES); do echo "== OPENBLAS_CORETYPE=$$core"; \
-	  OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q $(PORTABLE_TESTS) || exit 1; done
+	  OPENBLAS_CORETYPE=$$core $(PY) -m pytest -q $(XDIST) $(PORTABLE_TESTS) || exit 1; done
 
 # The unit layer only: pure tests of each package, no processes (under 30 s).
 test-fast: setup
@@ -50,7 +54,7 @@ test-fast: setup
 test-timing: setup
 	$(PY) -m pytest -q -m timing
 
-# Issue 19's criterion: the suite 10 times in a row on a clean clone of HEAD beside a busy process (~100 min).
+# Issues 19 and 27: the suite 10 times in a row on a clean clone of HEAD beside nice-10 burners, one per core.
 test-repeat:
 	bash bench/repeat_suite.sh 10
 

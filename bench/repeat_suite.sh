@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Issue 19's criterion: the whole suite N times in a row on a clean clone of HEAD, beside a CPU-busy
-# process.  Run 1 is the CI entry point (`.ci/run`: install + lint + tests), runs 2..N `make test`;
+# Issues 19 and 27: the whole suite N times in a row on a clean clone of HEAD, beside BURNERS CPU
+# burners at nice 10 (default: one per core).  Run 1 is the CI entry point (`.ci/run`: install, tests,
+# portable tests, lint), runs 2..N `make test`;
 # after each run `git status --porcelain` must be empty.  Writes only to a temporary folder.
 #
-#   bench/repeat_suite.sh [RUNS=10] [LOG=/tmp/repeat_suite.log]
+#   [BURNERS=nproc] bench/repeat_suite.sh [RUNS=10] [LOG=/tmp/repeat_suite.log]
 #
 # Prints one line per run (rc, seconds, pytest summary) to the log and stdout; exits 0 only if
-# every run passed and left the clone clean.  About 10 minutes per run on the 2-core machine.
+# every run passed and left the clone clean.
 set -u
 RUNS=${1:-10}
 LOG=${2:-/tmp/repeat_suite.log}
@@ -14,10 +15,14 @@ SRC=$(git -C "$(dirname "$0")/.." rev-parse --show-toplevel)
 WORK=$(mktemp -d /tmp/repeat_suite.XXXXXX)
 git clone -q "$SRC" "$WORK/clone"
 cd "$WORK/clone" || exit 2
-python3 -c "while True: pass" &            # the CPU-busy neighbour
-BUSY=$!
+BURNERS=${BURNERS:-$(nproc)}
+BUSY=""
+for _ in $(seq 1 "$BURNERS"); do
+  nice -n 10 python3 -c "while True: pass" &          # a CPU-busy neighbour
+  BUSY="$BUSY $!"
+done
 trap 'kill $BUSY 2>/dev/null' EXIT
-echo "commit $(git rev-parse --short HEAD), $RUNS runs beside a busy process, start $(date -u +%FT%TZ)" | tee "$LOG"
+echo "commit $(git rev-parse --short HEAD), $RUNS runs beside $BURNERS nice-10 burners, start $(date -u +%FT%TZ)" | tee "$LOG"
 failed=0
 for i in $(seq 1 "$RUNS"); do
   start=$(date +%s)

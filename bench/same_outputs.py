@@ -8,7 +8,8 @@
 ``DIR/snapshot.json``: the demo's ``summary.json`` less what hangs on the wall clock (``wall_s``,
 ``real_time_factor``, and ``recorder``, whose message count includes the steady-timer ``/diagnostics``),
 the count and SHA-256 of the CDR payloads of each command topic of the bag stamped within the demo's
-plant time, in the order they were recorded (one writer per topic), and the replay's largest difference from the committed bag.
+plant time, in the order they were recorded (one writer per topic), and the replay's largest
+difference from the committed bag.
 Run it at the commit before a refactor and after it, on the same machine and wheels; across CPUs the
 numbers move in their last bits (docs/topics.md, "Reproducible where").
 """

@@ -13,7 +13,9 @@ Installed with the package (entry point ``pytest11``), so any test in any folder
   time in a lockstep graph (``plant_time()``: the latest ``/clock``).
 
 The project's loopback-only DDS configuration is applied to the test process and every child
-(``force_graph.dds_config``): nothing a test starts talks beyond this machine.
+(``force_graph.dds_config``): nothing a test starts talks beyond this machine.  Under pytest-xdist
+(``-n N``) each worker draws its domain ids from its own share of 1..200, and a worker's tests that
+take no fixture run on a domain of their own (201 + worker) instead of 0.
 """
 from __future__ import annotations
 
@@ -26,17 +28,36 @@ import pytest
 
 from . import dds_config, plugins
 
-# Domain ids 1..200 from a pid-dependent offset, so that two concurrent test runs rarely collide.
-_ids = itertools.count((os.getpid() % 97) * 2)
+DOMAIN_IDS = 200
+"""Test domains are 1..DOMAIN_IDS, shared out among the xdist workers; 201.. are the workers' own."""
+_ids = None
 LOG_LINES_ON_FAILURE = 30
 
 
+def xdist_worker() -> tuple[int, int]:
+    """(index, count) of this pytest-xdist worker; (0, 1) in a run without workers."""
+    name = os.environ.get("PYTEST_XDIST_WORKER", "")
+    count = max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or 1))
+    index = int(name[2:]) if name.startswith("gw") and name[2:].isdigit() else 0
+    return index % count, count
+
+
 def next_domain_id() -> int:
-    return 1 + next(_ids) % 200
+    """The next domain of this worker's share (ids ``1 + index + count * j``), from a pid-dependent
+    start, so that two concurrent test runs rarely collide and two workers of one run never do."""
+    global _ids
+    index, count = xdist_worker()
+    share = DOMAIN_IDS // count
+    if _ids is None:
+        _ids = itertools.count(os.getpid() % share)
+    return 1 + index + count * (next(_ids) % share)
 
 
 def pytest_configure(config) -> None:
     dds_config.ensure_config()       # this process and every child: the loopback-only configuration
+    index, count = xdist_worker()
+    if count > 1:                    # a worker's fixture-less tests: its own domain, not the shared 0
+        os.environ.setdefault(dds_config.ENV_DOMAIN, str(DOMAIN_IDS + 1 + index))
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -4,9 +4,10 @@ the tool on the plane with the commanded force (ground truth: /sim/contact).
 
 At a7a54f0 the paper preset's 3-of-4 force-sensor decimation left the newest wrench up to 6.3 ms old
 at a plant sample while opspace_controller waited for one younger than its 6 ms default: every few
-samples the graph stood for the 10 s wait (real-time factor 0.03, no contact force).  Measured here:
-real-time factor 0.24-0.25 on a quiet machine; the bound below is what separates a stepping graph
-from a stalling one with room for a loaded machine (a wall-clock figure, but one a stall misses 8x)."""
+samples the graph stood for the 10 s wait (real-time factor 0.03, no contact force), and
+opspace_controller counted each wait it gave up as ``lockstep_wait_timeouts``.  The test asserts that
+no node of the graph gave up a lockstep wait: a stall shows there however loaded the machine is (the
+real-time factor, 0.24-0.25 on a quiet machine, is only reported)."""
 import signal
 import subprocess
 import threading
@@ -19,8 +20,8 @@ from force_graph.clock import stamp_to_ns
 from force_graph.launch import fgraph_argv
 from force_graph.node import Node
 
-MIN_RTF = 0.1
-"""Plant seconds per wall second the lockstep graph keeps at least (stalled at a7a54f0: 0.03)."""
+TIMEOUT_COUNTERS = ("lockstep_wait_timeouts", "lockstep_timeouts")
+"""Diagnostics counters of a lockstep wait given up (opspace, torque_servo; sim_plant)."""
 
 
 def _pub(domain_id: int, header: str, fz: float = -10.0) -> str:
@@ -31,7 +32,7 @@ def _pub(domain_id: int, header: str, fz: float = -10.0) -> str:
     return out.stdout
 
 
-def test_lockstep_graph_steps_and_presses_with_hand_typed_forces(domain_id):
+def test_lockstep_graph_steps_and_presses_with_hand_typed_forces(domain_id, record_property):
     """One graph run: -10 N typed with stamp 0 (the tool 2 cm above the plane: it travels, touches,
     settles; 3.5 s of plant time), then -15 N with ``header: auto`` (stamped with the graph's /clock;
     3 s), each judged over its last second of ground truth; then a force in
@@ -64,8 +65,12 @@ def test_lockstep_graph_steps_and_presses_with_hand_typed_forces(domain_id):
                 waits = {n: d.get("waiting_for") for n, d in diag.items() if d.get("waiting_for")}
                 assert clock[0] >= t_pub + int(hold * 1e9), (clock[0], waits)
                 pressed[fz] = [f for t, f in contact if t >= clock[0] - int(1e9)]
-            rtf = (clock[0] - c0) * 1e-9 / (time.monotonic() - w0)
-            assert rtf >= MIN_RTF, (rtf, waits)
+            record_property("real_time_factor", (clock[0] - c0) * 1e-9 / (time.monotonic() - w0))
+            probe.spin(until=lambda: sum(any(k in d for k in TIMEOUT_COUNTERS) for d in diag.values()) >= 3,
+                       timeout=10)
+            gave_up = {n: {k: d[k] for k in TIMEOUT_COUNTERS if k in d} for n, d in diag.items()
+                       if any(k in d for k in TIMEOUT_COUNTERS)}
+            assert len(gave_up) >= 3 and not any(int(v) for c in gave_up.values() for v in c.values()), gave_up
             # a command the graph refuses is said on fgraph up's terminal, by the node that refused it
             _pub(domain_id, "{frame_id: world_link}")
             probe.spin(until=lambda: any("[opspace_controller]" in x and "world_link" in x for x in shown), timeout=20)

@@ -60,7 +60,8 @@ def test_topic_echo_honours_fg_partition(graph, domain_id):
             assert pub.published > 3
             # the default-partition echo ran the whole time on the same domain: no sample reached it
             assert default_echo.alive
-            assert "force" not in default_echo.output(), default_echo.output()
+            # (its "waiting for a publisher on ..." line may come first on a loaded machine: no message body)
+            assert not any(line.startswith("wrench:") for line in default_echo.lines), default_echo.output()
         finally:
             cell_a.stop_all()
 

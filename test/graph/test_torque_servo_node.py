@@ -21,6 +21,9 @@ T_NS = 2_000_000
 JOINTS = ["joint1", "joint2"]
 G_S = 0.159
 RAMP = 0.02
+SILENT_PERIOD_WAIT_S = 0.5
+"""How long a sim-time period without a sensor sample waits for an answer that may not come [s] (an
+answer later than this would count for the next period: 2 ms of sim time on the stated bound)."""
 
 
 def _diagnostics(probe: Node) -> dict:
@@ -153,6 +156,9 @@ def test_realtime_watchdog_stated_times_in_sim_time(graph, domain_id):
         probe.spin(until=lambda: cmd.matched_count and raw.matched_count and clock.matched_count, timeout=10)
 
         def advance(k: int, with_cmd: bool, with_sensor: bool) -> None:
+            """One period of sim time; wait for the servo's answer to it.  Without sensor samples the
+            watchdog looks only every WATCHDOG_LOOK_S (every other period, and not until sensor_timeout
+            after the last sample), so most periods get no answer: those waits are kept short."""
             step["k"] = k
             if with_cmd:
                 m = cmd.msg_type(name=["joint3"], torque=[1.0], constrained=[True])
@@ -166,7 +172,7 @@ def test_realtime_watchdog_stated_times_in_sim_time(graph, domain_id):
             ns_to_stamp(k * T_NS, c.clock)
             n = len(got)
             clock.publish(c)
-            probe.spin(until=lambda: len(got) > n, timeout=2.0)   # one timer tick per period
+            probe.spin(until=lambda: len(got) > n, timeout=2.0 if with_sensor else SILENT_PERIOD_WAIT_S)
 
         k = 0
         for _ in range(60):                                 # running: U != 0
