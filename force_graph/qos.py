@@ -209,6 +209,10 @@ DEFAULT = QosProfile()
 # a reliable reader that lags (a recorder beside a flood, bench/recorder_flood.py) can still be
 # resent what it missed; readers keep the default depth
 COMMANDS = QosProfile(depth=1000)
+# the readers of a lockstep node, which answers every sample once: reliable with room for a burst (a bag
+# replayed faster than real time into a node on a loaded machine), where the default depth of 10 would
+# let the reader overwrite samples the node had not taken yet
+LOCKSTEP_INPUTS = QosProfile(depth=1000)
 # rclcpp::ClockQoS: sensor data with depth 1
 CLOCK = QosProfile(reliability=BEST_EFFORT, depth=1)
 # rcl's /rosout publisher profile (Jazzy): reliable, transient local, depth 1000, lifespan 10 s

@@ -70,15 +70,16 @@ class OpspaceControllerNode(CommandInputs, LockstepServo, Node):
         self.pub = self.create_publisher("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
                                          qos.COMMANDS)
         self.pub_state = self.create_publisher("force_graph_msgs/msg/OpspaceState", "opspace/state")
+        inputs = qos.LOCKSTEP_INPUTS if p.mode == "lockstep" else qos.DEFAULT     # lockstep: lose no sample
         self.sub_c = self.create_subscription("force_graph_msgs/msg/DynamicsCoefficients", "dynamics/coefficients",
-                                              self._on_coeffs, qos.DEFAULT)
+                                              self._on_coeffs, inputs)
         self.sub_w = self.create_subscription("geometry_msgs/msg/WrenchStamped", "ft_sensor/wrench", self._on_wrench,
                                               qos.QosProfile(reliability=qos.BEST_EFFORT, depth=50))
         self.create_subscription("force_graph_msgs/msg/TaskSpec", "opspace/task_spec", self._on_task, qos.LATCHED)
         self.create_subscription("geometry_msgs/msg/WrenchStamped", "opspace/force_command", self._on_force,
                                  qos.DEFAULT)
         self.create_subscription("geometry_msgs/msg/PoseStamped", "opspace/pose_command", self._on_pose, qos.DEFAULT)
-        self.create_subscription("sensor_msgs/msg/JointState", "joint_states", self._on_states, qos.DEFAULT)
+        self.create_subscription("sensor_msgs/msg/JointState", "joint_states", self._on_states, inputs)
         for k in ("nonfinite", "length", "names", "frame", "quaternion", "task_spec", "strategy", "coefficients",
                   "schedule"):
             self.diagnostics.count(f"rejected_{k}", 0)

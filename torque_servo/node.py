@@ -61,18 +61,19 @@ class TorqueServoNode(TorqueCommandInput, Node):
         self._vel, self._sensor_stamps = ByStamp(), ByStamp()
         self.future_ns, self.seq, self.loop_report, self._last = b.future_ns, 0, LoopReport(), None
         self.lockstep = LockstepAnswers(self._answer, self.cmd_wait, self.diagnostics, self.get_logger().warn)
+        inputs = qos.LOCKSTEP_INPUTS if self.mode == "lockstep" else qos.DEFAULT   # lockstep: lose no sample
         cmd_sub = self.create_subscription("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
-                                           self._on_command, qos.DEFAULT)
+                                           self._on_command, inputs)
         self.authority = CommandAuthority(self, cmd_sub, p.command_source)
         self.arming = ArmGate(p.arm_token, self.diagnostics, self.get_logger().warn, self.law.reset)
         add_set_bool(self, "~/arm", self.arming.set_bool)          # std_srvs/SetBool: disarmed -> 0 V
         add_arm_with_token(self, "~/arm_with_token", self.arming.with_token)    # force_graph_msgs/srv/Arm
         self.create_subscription("force_graph_msgs/msg/TorqueSensorVoltages", "joint_torque_sensors/raw",
-                                 self._on_sensor, qos.DEFAULT)
+                                 self._on_sensor, inputs)
         # realtime: the newest joint state is taken when a sensor sample runs the law (no wake-up and no
         # decode per 500 Hz state); lockstep: every state, matched to its sample by stamp
         self.states = self.create_subscription("sensor_msgs/msg/JointState", "joint_states", *(
-            (None, qos.DEFAULT.replace(depth=1)) if self.mode == "realtime" else (self._on_states, qos.DEFAULT)),
+            (None, qos.DEFAULT.replace(depth=1)) if self.mode == "realtime" else (self._on_states, inputs)),
             polled=self.mode == "realtime")
         self.lockstep.need("joint_states", lambda s: s in self._vel or not (self.states.publisher_count or self._vel))
         if self.cmd_wait > 0:

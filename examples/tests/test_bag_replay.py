@@ -31,7 +31,9 @@ def test_replayed_inputs_reproduce_recorded_actuator_commands(graph, probe, reco
                                                       "lockstep_command_wait": 5.0})
     graph.wait_for_topic(f"{NS}/joint_torque_command", publishers=0, subscribers=1, timeout=30)
     probe.subscribe(f"{NS}/actuator_command", type="force_graph_msgs/msg/ActuatorCommand")
-    player = graph.start_command(fgraph_argv("bag", "play", str(BAG), "--rate", "4", "--topics", *INPUTS,
+    # at the recorded rate: the player offers the recorded QoS (reliable, 10 samples of writer history),
+    # which on a loaded machine can resend a lost sample within 20 ms at 500 Hz, 5 ms at --rate 4
+    player = graph.start_command(fgraph_argv("bag", "play", str(BAG), "--rate", "1", "--topics", *INPUTS,
                                              "--wait-for-subscribers", "20"), "player")
     assert graph.wait_for_exit(player, 90) == 0, player.output()
     probe.node_spin(lambda: len(probe.messages(f"{NS}/actuator_command")) >= len(recorded), timeout=30)

@@ -321,7 +321,10 @@ def test_play_clock_drives_a_sim_time_node(graph, domain_id, tmp_path):
     assert len(lags) == 50
     assert first <= now <= last
     assert 7 <= len(ticks) <= 10 and all(first <= t <= last for t in ticks)
-    assert np.all(np.diff(ticks) >= 90_000_000)  # 100 ms timer of *bag* time
+    # a 100 ms timer of *bag* time: one tick per period.  It fires at the first /clock the node takes past
+    # its due time, and on a loaded machine the node may take only every few of the best-effort ticks
+    # (5 ms apart): a tick 15 ms late and the next on the grid again (85 ms) is still one per period
+    assert np.all(np.abs(np.diff(ticks) - 100_000_000) < 50_000_000), np.diff(ticks)
 
 
 @pytest.mark.timing
