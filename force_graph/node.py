@@ -179,6 +179,8 @@ class Subscription:
         self.raw = raw
         self.inline = inline
         self.polled = polled  # no callback: the owner calls take_latest() when it wants a value
+        self._on_poll: Callable | None = None      # create_input(polled=True): poll() hands samples to it
+        self._poll_all = False
         self.received = 0
         self.malformed = 0
         self.deadline_missed = 0
@@ -270,6 +272,17 @@ class Subscription:
             return []
         items = (self._decode(data, info) for data, info in samples if info.valid_data)
         return [m for m in items if m is not None]
+
+    def poll(self) -> int:
+        """An input of ``Node.create_input``: polled, hand the newest sample since the last call (or,
+        with ``history``, each one, oldest first) to its callback now, and return how many; a
+        callback input has had its samples delivered already and returns 0."""
+        if self._on_poll is None:
+            return 0
+        items = self.take_new() if self._poll_all else [m for m in (self.take_latest(),) if m is not None]
+        for item in items:
+            self._on_poll(item)
+        return len(items)
 
     def _take_and_run(self) -> int:
         """Wait-set executor, spinning thread: take up to TAKE_BATCH samples and run the callback
@@ -417,6 +430,21 @@ class Node:
                            on_deadline_missed=on_deadline_missed, polled=polled)
         self.subscriptions.append(sub)
         self._announce()
+        return sub
+
+    def create_input(self, msg_type, topic: str, callback: Callable, qos: qos_mod.QosProfile = qos_mod.DEFAULT,
+                     *, polled: bool, history: bool = False) -> Subscription:
+        """An input the node either is woken by or looks at when it acts, with one callback for both.
+
+        ``polled=False``: an ordinary subscription, ``callback`` runs for every sample (lockstep and
+        sim-time nodes: each sample matters, matched to its stamp).  ``polled=True``: no wake-up per
+        sample; ``sub.poll()`` hands ``callback`` the newest sample since the last poll (a KEEP_LAST(1)
+        reader) or, with ``history``, every one the reader kept (depth of ``qos``), oldest first.
+        ``poll()`` on a callback input does nothing, so a node calls it in every mode."""
+        if not polled:
+            return self.create_subscription(msg_type, topic, callback, qos)
+        sub = self.create_subscription(msg_type, topic, None, qos if history else qos.replace(depth=1), polled=True)
+        sub._on_poll, sub._poll_all = callback, history
         return sub
 
     def create_timer(self, period_s: float, callback: Callable[[], None], steady: bool = False) -> Timer:

@@ -55,14 +55,13 @@ class ForceSensorDriver(Node):
                                                 qos.SENSOR_DATA)
         # sim time: each true wrench as it comes (a deferred set may wait for it); realtime: taken when
         # the node wakes for a delivery, each keyed by its DDS source time
-        self.wrenches = self.create_subscription("geometry_msgs/msg/WrenchStamped", "/sim/wrench", *(
-            (self.on_wrench, qos.DEFAULT.replace(depth=WRENCH_DEPTH)) if self.clock.sim else
-            (None, qos.DEFAULT.replace(depth=WRENCH_DEPTH))), polled=not self.clock.sim)
+        self.wrenches = self.create_input("geometry_msgs/msg/WrenchStamped", "/sim/wrench", self.on_wrench,
+                                          qos.DEFAULT.replace(depth=WRENCH_DEPTH), polled=not self.clock.sim,
+                                          history=True)
         # system time: the newest joint state is taken when sets are delivered (no decode and no
         # forward kinematics per 500 Hz state); sim time: every state, poses by stamp
-        self.states = self.create_subscription("sensor_msgs/msg/JointState", "/joint_states", *(
-            (self.on_joint_state, qos.DEFAULT) if self.clock.sim else (None, qos.DEFAULT.replace(depth=1))),
-            polled=not self.clock.sim)
+        self.states = self.create_input("sensor_msgs/msg/JointState", "/joint_states", self.on_joint_state,
+                                        polled=not self.clock.sim)
         self.create_subscription("std_msgs/msg/Empty", "~/tare", lambda _msg: self.request_tare())
         add_trigger(self, "~/tare", self.request_tare)            # std_srvs/Trigger, same rules as the topic
         self.loop = self.create_timer(p.poll_period, self.tick)   # realtime: then at each delivery
@@ -115,9 +114,7 @@ class ForceSensorDriver(Node):
 
     def tick(self) -> None:
         c0 = time.thread_time_ns()
-        if not self.acq.sim:
-            for msg in self.wrenches.take_new():          # the true wrenches since the last look
-                self.on_wrench(msg)
+        self.wrenches.poll()                              # realtime: the true wrenches since the last look
         sets = self.acq.poll(self.now_ns())
         if self.gate is not None:                  # sim time: each set with the pose of its stamp
             sets = self.gate.sets(sets)
@@ -128,9 +125,7 @@ class ForceSensorDriver(Node):
                 self.deliver(gset, bad, stamp_ns)
         else:
             if sets or self.pose is None:
-                js = self.states.take_latest()
-                if js is not None:
-                    self.on_joint_state(js)
+                self.states.poll()
             for gset, bad, stamp_ns in sets:
                 self.deliver(gset, bad, stamp_ns)
             due = self.acq.next_delivery_ns()             # wake when the next set's 8th transfer is in

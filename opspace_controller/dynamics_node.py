@@ -18,7 +18,6 @@ from collections import deque
 
 import numpy as np
 
-from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, ParameterDecl as P, ParameterSchema
@@ -63,8 +62,7 @@ class DynamicsCoefficientsNode(Node):
         # realtime: the newest joint state is taken at each update (no wake-up and decode per 500 Hz
         # state); lockstep: every state, an update at each grid point
         realtime = p.mode == "realtime"
-        self.states = self.create_subscription("sensor_msgs/msg/JointState", "joint_states", *(
-            (None, qos.DEFAULT.replace(depth=1)) if realtime else (self._on_states, qos.DEFAULT)), polled=realtime)
+        self.states = self.create_input("sensor_msgs/msg/JointState", "joint_states", self._on_states, polled=realtime)
         for key in ("rejected_nonfinite", "rejected_length", "rejected_names", "singular_updates", "failed_updates"):
             self.diagnostics.count(key, 0)
         self.create_timer(p.diagnostics_period, self._report)
@@ -92,9 +90,7 @@ class DynamicsCoefficientsNode(Node):
                 self._compute(stamp, q, qd)
 
     def _tick(self) -> None:
-        msg = self.states.take_latest()
-        if msg is not None:
-            self._on_states(msg)
+        self.states.poll()
         if self._latest is not None:
             self._compute(*self._latest)
 

@@ -71,9 +71,8 @@ class TorqueServoNode(TorqueCommandInput, Node):
                                  self._on_sensor, qos.DEFAULT)
         # realtime: the newest joint state is taken when a sensor sample runs the law (no wake-up and no
         # decode per 500 Hz state); lockstep: every state, matched to its sample by stamp
-        self.states = self.create_subscription("sensor_msgs/msg/JointState", "joint_states", *(
-            (None, qos.DEFAULT.replace(depth=1)) if self.mode == "realtime" else (self._on_states, qos.DEFAULT)),
-            polled=self.mode == "realtime")
+        self.states = self.create_input("sensor_msgs/msg/JointState", "joint_states", self._on_states,
+                                        polled=self.mode == "realtime")
         self.lockstep.need("joint_states", lambda s: s in self._vel or not (self.states.publisher_count or self._vel))
         if self.cmd_wait > 0:
             self.lockstep.need("command", lambda s: self._cmd_seen >= s, degrade=True)
@@ -100,7 +99,7 @@ class TorqueServoNode(TorqueCommandInput, Node):
             self.lockstep.add(stamp, (volts / self.g_s, src))
             self.lockstep.poll()
         else:                                            # realtime: the sample triggers the law
-            self._poll_states()
+            self.states.poll()
             now, tau_m = self.now(), volts / self.g_s
             self.wd.sensor_received(now)
             self._last = (stamp, tau_m, now)
@@ -119,12 +118,6 @@ class TorqueServoNode(TorqueCommandInput, Node):
             if JointStates.for_hold(js):
                 self.wd.states_received(self.now())
 
-    def _poll_states(self) -> None:
-        """Realtime: the newest joint state since the last look, if one came."""
-        msg = self.states.take_latest()
-        if msg is not None:
-            self._on_states(msg)
-
     def _answer(self, s: int, item) -> None:
         tau_m, src = item
         self.wd.sensor_received(s * 1e-9)
@@ -140,7 +133,7 @@ class TorqueServoNode(TorqueCommandInput, Node):
             self.lockstep.poll(timeouts=True)
             return
         now = self.now()
-        self._poll_states()                               # (no samples: nothing else takes them)
+        self.states.poll()                                # (no samples: nothing else takes them)
         if self._last is not None and now - self._last[2] > self.wd.config.sensor_timeout_s:
             stamp, tau_m, _ = self._last                   # no sample for sensor_timeout: the watchdog ramps
             self._publish(stamp, self.servo(now, self.tau_d, self.cons, tau_m, self._js), None)

@@ -271,6 +271,36 @@ def test_polled_subscription_gives_the_newest_sample_and_runs_no_callback(domain
         assert not node._queue and sub.take_latest() is None  # nothing queued for the executor, all taken
 
 
+@pytest.mark.parametrize("polled,history", [(True, False), (True, True), (False, False)])
+def test_an_input_is_polled_or_called_back_with_one_callback(domain_id, polled, history):
+    """``create_input``: polled, ``poll()`` hands the callback the newest sample (or, with history,
+    each one in order) and nothing runs between polls; not polled, the callback runs per sample and
+    ``poll()`` hands nothing more."""
+    with Node("in_pub", domain_id=domain_id, install_signal_handlers=False) as pub_node, \
+            Node("in_sub", domain_id=domain_id, install_signal_handlers=False) as node:
+        got = []
+        sub = node.create_input(WRENCH, "/exec/input", lambda m: got.append(m.wrench.force.x),
+                                qos.DEFAULT.replace(depth=10), polled=polled, history=history)
+        assert sub.polled == polled and sub.qos.depth == (1 if polled and not history else 10)
+        pub = pub_node.create_publisher(WRENCH, "/exec/input")
+        assert _wait(None, lambda: pub.matched_count)
+        msg = pub.msg_type()
+        for k in range(5):
+            msg.wrench.force.x = float(k)
+            pub.publish(msg)
+        if not polled:
+            assert _wait(node, lambda: len(got) == 5) and sub.poll() == 0 and got == [0.0, 1.0, 2.0, 3.0, 4.0]
+            return
+        seen = []
+        assert _wait(node, lambda: (seen.append(sub.poll()), got and got[-1] == 4.0)[1])
+        if history:
+            assert got == [0.0, 1.0, 2.0, 3.0, 4.0]
+        else:
+            assert len(got) == sum(seen) and got == sorted(got)      # only newest samples, never one twice
+        node.spin_once(0.05)
+        assert sub.poll() == 0 and not node._queue                   # all taken; nothing ran between polls
+
+
 @pytest.mark.parametrize("executor", ["paced", "waitset"])
 def test_paced_takes_samples_only_when_a_timer_falls_due(domain_id, executor):
     """"paced": a sample published just after a 0.3 s timer fired waits for its next firing (the
