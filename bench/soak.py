@@ -41,8 +41,9 @@ from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.fault_inject import DiagnosticsWatch, rss_bytes  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
+from robot_models import PUMA560_JOINTS  # noqa: E402
 
-PUMA_JOINTS = [f"joint{i}" for i in range(1, 7)]
+PUMA_JOINTS = list(PUMA560_JOINTS)
 RECORDED = ["/joint_states", "/actuator_command", "/joint_torque_command", "/diagnostics"]
 
 

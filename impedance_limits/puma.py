@@ -23,9 +23,6 @@ from robot_models import (
     with_tool,
 )
 
-JOINT_NAMES = tuple(f"joint{i}" for i in range(1, 7))
-
-
 def joint_actuator(drive: JointDrive, gear_ratio: float | None = None) -> Actuator:
     """Joint-side eq (2-2) limit of a drive: tau_o = N tau_o,m, beta_o = N^2 beta_o,m."""
     n = drive.gear_ratio if gear_ratio is None else float(gear_ratio)

@@ -48,6 +48,8 @@ PUMA560_DRIVE = DriveData(
 #: Nominal configuration ("qn" in Corke's toolbox): arm stretched forward,
 #: elbow up, wrist bent 45 deg -- away from the three PUMA singularities.
 PUMA560_QN = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])
+#: Joint names of the model (``build_dh_model``: DH joints 1..6), in amplifier order.
+PUMA560_JOINTS = tuple(f"joint{i}" for i in range(1, len(PUMA560_LINKS) + 1))
 #: Start posture of the force-control graph [rad]: qn with the wrist bent the other way, so the
 #: tool (tool0 z) points straight down at the contact plane.
 PUMA560_Q_TOOL_DOWN = np.array([0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0])

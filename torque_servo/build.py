@@ -5,7 +5,8 @@ from types import SimpleNamespace
 
 from force_graph.params import Check
 from robot_models import TorqueSensorParams
-from torque_servo.full_arm import PUMA560_JOINTS, build_law
+from robot_models import PUMA560_JOINTS
+from torque_servo.full_arm import build_law
 from torque_servo.safe_hold import GravityHold
 from torque_servo.watchdog import GuardedServo, TorqueWatchdog, WatchdogConfig
 

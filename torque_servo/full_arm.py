@@ -369,10 +369,6 @@ def arm_law(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, friction: bool
 # --------------------------------------------------------------------------- lockstep loop on the arm
 
 
-PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
-"""Joint names of the six-joint PUMA 560 in amplifier order."""
-
-
 def build_law(robot: str, preset: str, rate_hz: float, delay_s: float, friction: bool, n_joints: int,
               transport_s: float = 0.0):
     """(law, g_s [V/N m] per joint, gear ratio N per joint) for the node's parameters.

@@ -22,12 +22,14 @@ from force_graph import progress, qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import Graph
 from force_graph.node import Node
+from robot_models import PUMA560_JOINTS, PUMA560_Q_TOOL_DOWN
 
 PERIOD = 0.002
 """Plant control period [s] (500 Hz, the torque servo's)."""
-PUMA_JOINTS = [f"joint{i}" for i in range(1, 7)]
-Q_PRESS = np.array([0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0])
-"""Pressing posture [rad]: Corke's qn with the wrist bent the other way, so the tool (tool0 z) points
+PUMA_JOINTS = list(PUMA560_JOINTS)
+"""The PUMA's joint names as a parameter value (a list: YAML has no tuple)."""
+Q_PRESS = PUMA560_Q_TOOL_DOWN.copy()
+"""Pressing posture [rad] (robot data): Corke's qn with the wrist bent the other way, so the tool (tool0 z) points
 straight down and the contact force passes through the wrist centre (no moment on joint 5, whose torque
 loop is not robust to a stiff contact through the tool lever, see docs/experiments/khatib1987.md)."""
 SURFACE_GAP = 0.005

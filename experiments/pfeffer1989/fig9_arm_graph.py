@@ -42,7 +42,8 @@ from experiments.common.output import REPO, add_out_argument, out_dir
 from experiments.pfeffer1989.full_arm import (FIG9_AMPLITUDES_NM, ArmTrace, LawFactory, arm_configs,
                                              home_configuration, make_plant, square_wave_run)
 from experiments.pfeffer1989.rig import PAPER_FIG9
-from torque_servo.full_arm import PUMA560_JOINTS, SENSOR_GAIN
+from robot_models import PUMA560_JOINTS
+from torque_servo.full_arm import SENSOR_GAIN
 
 ROOT = REPO
 JOINT = 2

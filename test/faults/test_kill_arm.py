@@ -18,8 +18,9 @@ import pytest
 from force_graph import qos
 from force_graph.clock import stamp_to_ns
 from force_graph.node import Node
+from robot_models import PUMA560_JOINTS
 
-PUMA_JOINTS = [f"joint{i}" for i in range(1, 7)]
+PUMA_JOINTS = list(PUMA560_JOINTS)
 T_NS = 2_000_000
 MAX_AGE = 0.05                                      # coefficients_max_age, wrench_max_age [s] (defaults)
 STATED_NS = int(round(((3.0 + 1) * 0.002 + 0.05) * 1e9))

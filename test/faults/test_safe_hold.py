@@ -16,10 +16,10 @@ import pytest
 
 from force_graph.clock import stamp_to_ns
 from force_graph.node import Node
-from robot_models import ToolParams, puma560
+from robot_models import PUMA560_JOINTS, ToolParams, puma560
 from robot_models.wrist_frames import WristFrames
 
-PUMA_JOINTS = [f"joint{i}" for i in range(1, 7)]
+PUMA_JOINTS = list(PUMA560_JOINTS)
 T_NS = 2_000_000
 HOLD_BOUND_M = 0.01        # tool-tip motion [m] allowed over 1 s of safe hold
 HOLD_JOINT_BOUND = 0.02    # joint motion [rad] allowed over 1 s of safe hold

@@ -12,7 +12,8 @@ import pytest
 from experiments.pfeffer1989.fig9_arm_graph import (AMPLITUDE, HALF_PERIOD, JOINT, PERIOD, GravitySquareWaveCommander,
                                                     arm_metrics, in_process, run_graph)
 from experiments.pfeffer1989.full_arm import make_plant, run_arm
-from torque_servo.full_arm import PUMA560_JOINTS, home_configuration
+from robot_models import PUMA560_JOINTS
+from torque_servo.full_arm import home_configuration
 
 N_HALF = 4
 HOLD_RAD = 0.1

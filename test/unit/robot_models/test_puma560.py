@@ -63,3 +63,13 @@ def test_aba_inverts_rnea(models):
     tau = np.array([3.0, -20.0, 5.0, 0.2, -0.1, 0.05])
     qdd = pin.aba(m, d, q, qd, tau).copy()
     np.testing.assert_allclose(pin.rnea(m, d, q, qd, qdd), tau, atol=1e-9)
+
+
+def test_the_joint_names_and_the_start_posture_are_the_models():
+    from robot_models import PUMA560_JOINTS, PUMA560_QN, PUMA560_Q_TOOL_DOWN, ToolParams
+    from robot_models.wrist_frames import WristFrames
+    robot = puma560(with_motor_inertia=False)
+    assert tuple(robot.model.names[1:]) == PUMA560_JOINTS
+    assert PUMA560_Q_TOOL_DOWN[4] == -PUMA560_QN[4]                      # qn with the wrist bent the other way
+    z_tool = WristFrames(robot, tip_offset=ToolParams().tip_offset).tip_pose(PUMA560_Q_TOOL_DOWN)[0][:, 2]
+    assert z_tool[2] < -0.999                                              # tool0 z points straight down
