@@ -50,8 +50,9 @@ from force_graph import progress, qos  # noqa: E402
 from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
+from robot_models import PUMA560_JOINTS  # noqa: E402
 
-JOINTS = [f"joint{i}" for i in range(1, 7)]
+JOINTS = list(PUMA560_JOINTS)
 PRESETS = {
     "paper": {"sensor": ("lord1993", 416.0), "servo": 500.0, "opspace": 200.0, "coefficients": 100.0, "plant": 500.0},
     "modern": {"sensor": ("modern", 1000.0), "servo": 1000.0, "opspace": 1000.0, "coefficients": 500.0,

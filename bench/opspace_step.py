@@ -23,7 +23,7 @@ from force_graph.node import Node
 from opspace_controller.coeff_msg import make_dynamics
 from opspace_controller.servo import OpspaceServo, ServoConfig
 from opspace_controller.task import TaskSelection, TaskGains
-from robot_models import PUMA560_QN
+from robot_models import PUMA560_JOINTS, PUMA560_QN
 
 MC3200_US = {"inverse dynamics": 714.0, "xfct (forward kinematics + Jacobian)": 1261.0, "fkj": 43.0}
 """Volpe & Khosla 1993 Fig. 3, Ironics MC3200 (68020 + 68881) routine times [us]."""
@@ -65,7 +65,7 @@ def node_rate(rate: float, seconds: float, domain: int) -> float:
         g.start("dynamics_coefficients", params={"rate": rate})
         g.wait_for_topic("/dynamics/coefficients", publishers=1, subscribers=1, timeout=30)
         k, t_end = 0, None
-        names = [f"joint{i}" for i in range(1, 7)]
+        names = list(PUMA560_JOINTS)
         start = time.monotonic()
         while t_end is None or time.monotonic() < t_end:
             m = pub.msg_type(name=names, position=(PUMA560_QN + 0.01 * np.sin(k * 1e-3)).tolist(), velocity=[0.0] * 6)

@@ -29,6 +29,7 @@ from force_graph import progress  # noqa: E402
 
 from sim_plant import (ContactEnvironment, Plane, Plant, PlantConfig,  # noqa: E402
                        SingleJointRig)
+from robot_models import PUMA560_JOINTS  # noqa: E402
 
 
 def _time(step, n_periods: int) -> float:
@@ -60,7 +61,7 @@ def _graph(args, u_gc: np.ndarray) -> None:
         me.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: diag.update(
             {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
         pub = me.create_publisher("force_graph_msgs/msg/ActuatorCommand", "/actuator_command")
-        names = [f"joint{i}" for i in range(1, 7)]
+        names = list(PUMA560_JOINTS)
         t_first, count = [], [0]
 
         def answer(js) -> None:           # listener thread: lowest-latency reply

@@ -5,8 +5,9 @@ import numpy as np
 import pinocchio as pin
 
 from robot_models import puma560
+from robot_models import PUMA560_JOINTS
 
-JOINTS = [f"joint{i}" for i in range(1, 7)]
+JOINTS = list(PUMA560_JOINTS)
 Q0 = [0.0, 0.7854, -3.1416, 0.0, -0.7854, 0.0]     # [rad]
 STEP = 5.0                                         # base joint torque step [N m]
 

@@ -18,11 +18,12 @@ import pytest
 from force_graph import cdr, msgs, qos
 from force_graph.clock import ns_to_stamp
 from force_graph.node import Node
+from robot_models import PUMA560_JOINTS
 
 pytest.importorskip("foxglove", reason="foxglove-sdk (requirements.txt) not installed")
 
 Q = [0.1, 0.7, -2.5, 0.2, 0.6, -0.3]
-NAMES = [f"joint{i}" for i in range(1, 7)]
+NAMES = list(PUMA560_JOINTS)
 
 
 class FoxgloveClient:

@@ -8,16 +8,11 @@ from force_graph.node import Node
 from force_graph.param_services import ParameterClient
 from opspace_controller.coeff_msg import make_dynamics
 from robot_models import PUMA560_QN
+from fixtures.graph_probe import diagnostics as _diagnostics
+from robot_models import PUMA560_JOINTS
 
 T_NS = 2_000_000
-PUMA = [f"joint{i}" for i in range(1, 7)]
-
-
-def _diagnostics(probe):
-    latest = {}
-    probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: latest.update(
-        {s.name: dict(level=s.level, message=s.message, **{kv.key: kv.value for kv in s.values}) for s in m.status}))
-    return latest
+PUMA = list(PUMA560_JOINTS)
 
 
 class Plant:

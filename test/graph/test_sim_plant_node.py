@@ -15,14 +15,15 @@ from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import node_argv, run_fgraph
 from force_graph.node import Node
-from robot_models import puma560
+from robot_models import PUMA560_JOINTS, puma560
 from robot_models.wrist_frames import WristFrames
 from sim_plant import Plant, PlantConfig
 from sim_plant.tool import ToolParams
 from sim_plant.transmission import puma560_drives
+from fixtures.graph_probe import diagnostics as _diagnostics
 
 PERIOD_NS = 2_000_000
-NAMES = [f"joint{i}" for i in range(1, 7)]
+NAMES = list(PUMA560_JOINTS)
 N_GC, N_ANSWERS = 50, 110          # gravity-compensated periods, then zero / bad volts
 
 
@@ -58,13 +59,6 @@ class Controller:
 
     def arrays(self, field: str) -> np.ndarray:
         return np.array([getattr(s, field) for s in self.states[: self.n_answers + 1]])
-
-
-def _diagnostics(probe: Node) -> dict:
-    latest = {}
-    probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: latest.update(
-        {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
-    return latest
 
 
 def _start_plant(graph, ns: str, **params):

@@ -14,18 +14,12 @@ from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node
 from torque_servo.presets import redesigned_config
 from torque_servo.servo_law import TorqueServoLaw
+from fixtures.graph_probe import diagnostics as _diagnostics
 
 T_NS = 2_000_000
 JOINTS = ["joint1", "joint2"]
 G_S = 0.159
 N = 30
-
-
-def _diagnostics(probe: Node) -> dict:
-    latest = {}
-    probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: latest.update(
-        {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}))
-    return latest
 
 
 def _tau(k: int) -> list[float]:

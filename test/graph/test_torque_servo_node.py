@@ -16,6 +16,7 @@ from force_graph.node import Node
 from torque_servo.presets import redesigned_config
 from torque_servo.servo_law import TorqueServoLaw
 from torque_servo.watchdog import WatchdogConfig
+from fixtures.graph_probe import diagnostics as _diagnostics
 
 T_NS = 2_000_000
 JOINTS = ["joint1", "joint2"]
@@ -24,13 +25,6 @@ RAMP = 0.02
 SILENT_PERIOD_WAIT_S = 0.5
 """How long a sim-time period without a sensor sample waits for an answer that may not come [s] (an
 answer later than this would count for the next period: 2 ms of sim time on the stated bound)."""
-
-
-def _diagnostics(probe: Node) -> dict:
-    latest = {}
-    probe.create_subscription("diagnostic_msgs/msg/DiagnosticArray", "/diagnostics", lambda m: latest.update(
-        {s.name: dict(level=s.level, message=s.message, **{kv.key: kv.value for kv in s.values}) for s in m.status}))
-    return latest
 
 
 class LockstepProbe:

@@ -9,11 +9,6 @@ from robot_models import planar_2link, planar_3link, puma560
 RNG = np.random.default_rng(11)
 
 
-@pytest.fixture(scope="module")
-def puma():
-    return DynamicsCoefficientsLaw(puma560(with_motor_inertia=False), frame="tool0")
-
-
 def configurations(n, k=5):
     return [RNG.uniform(-1.5, 1.5, n) for _ in range(k)]
 

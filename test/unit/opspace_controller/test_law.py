@@ -16,11 +16,6 @@ from robot_models import planar_2link, planar_3link, puma560
 RNG = np.random.default_rng(5)
 
 
-@pytest.fixture(scope="module")
-def puma():
-    return DynamicsCoefficientsLaw(puma560(with_motor_inertia=False), frame="tool0")
-
-
 def test_eq47_with_full_motion_selection_is_eq41(puma):
     q, qd = puma560().q_home + 0.1, RNG.uniform(-1, 1, 6)
     c = puma(q, qd)

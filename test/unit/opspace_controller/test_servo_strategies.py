@@ -3,7 +3,6 @@ phases through the servo, hybrid switching under noise, and a bumpless change of
 import numpy as np
 import pytest
 
-from opspace_controller.dynamics import DynamicsCoefficientsLaw
 from opspace_controller.force_law import (EXPLICIT_FORCE_LAWS, STRATEGY_EXPLICIT_FORCE, STRATEGY_HYBRID,
                                           STRATEGY_IMPACT, STRATEGY_IMPEDANCE, STRATEGY_POSITION, StrategyOptions,
                                           make_force_law)
@@ -15,11 +14,6 @@ from robot_models import puma560
 
 Z = np.array([False, False, True, False, False, False])
 KF_P, KF_I = np.full(6, 0.5), np.full(6, 22.5)
-
-
-@pytest.fixture(scope="module")
-def puma():
-    return DynamicsCoefficientsLaw(puma560(with_motor_inertia=False), frame="tool0")
 
 
 def _sf(fm, fc, xd=0.0):
