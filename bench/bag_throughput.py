@@ -16,7 +16,6 @@ Usage: ``PYTHONPATH=. .venv/bin/python bench/bag_throughput.py [--seconds 10] [-
 from __future__ import annotations
 
 import argparse
-import os
 import shutil
 import signal
 import subprocess
@@ -31,6 +30,7 @@ from rosbags.typesys import Stores, get_typestore
 from force_graph import progress
 from force_graph.bag import BagWriter, read_raw
 from force_graph.qos import SENSOR_DATA
+from proc_stat import cpu_seconds  # noqa: E402 (bench/, the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -132,12 +132,6 @@ PUBLISHER = textwrap.dedent(
 )
 
 
-def _cpu_s(pid: int) -> float:
-    """User + system CPU time of process ``pid`` [s] (Linux /proc)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def bench_dds(seconds: float, rate: float, root: Path, domain_id: int, realtime: bool) -> dict[str, float]:
     """Record ``rate`` Hz aggregate for ``seconds`` through the real recorder process."""
     from force_graph import dds_config
@@ -156,9 +150,9 @@ def bench_dds(seconds: float, rate: float, root: Path, domain_id: int, realtime:
         line = pub.stdout.readline()
         if not line.startswith("start"):
             raise RuntimeError(f"publisher failed: {line}{pub.stdout.read()}")
-        cpu0, wall0 = _cpu_s(rec.pid), time.perf_counter()
+        cpu0, wall0 = cpu_seconds(rec.pid), time.perf_counter()
         line = pub.stdout.readline()
-        cpu1, wall1 = _cpu_s(rec.pid), time.perf_counter()
+        cpu1, wall1 = cpu_seconds(rec.pid), time.perf_counter()
         published = int(line.split()[1])
         pub.wait(30)
         rec.send_signal(signal.SIGINT)

@@ -18,34 +18,26 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from force_graph import dds_config, progress
 from force_graph.launch import fgraph_argv
 from force_graph.node import Node
+from proc_stat import children_cpu_seconds  # bench/, the script's folder
 
 MODULES = {"sim_plant.node": "sim_plant", "torque_servo.node": "torque_servo",
            "opspace_controller.node": "opspace_controller", "force_sensor_driver.node": "force_sensor_driver",
            "opspace_controller.dynamics_node": "dynamics_coefficients"}
-CLK = os.sysconf("SC_CLK_TCK")
 
 
 def node_cpu(parent: int) -> dict[str, float]:
     """CPU time [s] (user + system) of each node process started by ``parent``, by node name."""
     out = {}
-    for entry in Path("/proc").iterdir():
-        try:
-            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            if not entry.name.isdigit() or int(stat[1]) != parent:
-                continue
-            cmd = (entry / "cmdline").read_bytes().decode(errors="replace")
-        except (OSError, ValueError, IndexError):
-            continue
+    for cmd, cpu in children_cpu_seconds(parent):
         for mod, name in MODULES.items():
             if f"from {mod} import" in cmd:
-                out[name] = (int(stat[11]) + int(stat[12])) / CLK
+                out[name] = cpu
     return out
 
 

@@ -51,6 +51,7 @@ from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
 from robot_models import PUMA560_JOINTS  # noqa: E402
+from proc_stat import cpu_seconds  # noqa: E402 (bench/, the script's folder)
 
 JOINTS = list(PUMA560_JOINTS)
 PRESETS = {
@@ -73,14 +74,6 @@ TYPES = {"/ft_sensor/wrench": ("geometry_msgs/msg/WrenchStamped", qos.SENSOR_DAT
          "/dynamics/coefficients": ("force_graph_msgs/msg/DynamicsCoefficients", qos.DEFAULT),
          "/joint_states": ("sensor_msgs/msg/JointState", qos.DEFAULT)}
 _HDR = struct.Struct("<iI")  # std_msgs/Header stamp right after the 4-byte encapsulation header
-
-
-def _cpu_ticks(pid: int) -> int:
-    try:
-        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-        return int(fields[11]) + int(fields[12])
-    except OSError:
-        return 0
 
 
 def _miss_fraction(t_ns: np.ndarray, rate: float, window_s: float) -> tuple[float, float]:
@@ -169,16 +162,15 @@ def measure(domain: int, preset: str, seconds: float, settle: float, recorder: b
             g.wait(lambda: subscribed() >= len(RECORDED), 60, "the recorder's /joint_states subscription")
         probe.spin(timeout=settle)
         g.check_alive()
-        cpu0 = {k: _cpu_ticks(p.popen.pid) for k, p in procs.items()}
+        cpu0 = {k: cpu_seconds(p.popen.pid, 0.0) for k, p in procs.items()}
         if rec:
-            cpu0["recorder"] = _cpu_ticks(rec.popen.pid)
+            cpu0["recorder"] = cpu_seconds(rec.popen.pid, 0.0)
         t0 = time.monotonic()
         recording[0] = True
         probe.spin(timeout=seconds)
         recording[0] = False
         window = time.monotonic() - t0
-        tck = os.sysconf("SC_CLK_TCK")
-        cpu = {k: (_cpu_ticks((procs.get(k) or rec).popen.pid) - c) / tck / window * 100 for k, c in cpu0.items()}
+        cpu = {k: (cpu_seconds((procs.get(k) or rec).popen.pid, 0.0) - c) / window * 100 for k, c in cpu0.items()}
         g.check_alive()
         lost = None
         if rec:

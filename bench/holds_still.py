@@ -31,6 +31,7 @@ import yaml
 
 from force_graph.bag.reader import read
 from force_graph.launch import fgraph_argv
+from proc_stat import children_cpu_seconds  # bench/, the script's folder
 
 U_LIMIT = 10.0  # amplifier rated input [V] (robot data: every PUMA drive)
 
@@ -38,25 +39,17 @@ U_LIMIT = 10.0  # amplifier rated input [V] (robot data: every PUMA drive)
 NAMES = {"sim_plant.node": "sim_plant", "torque_servo.node": "torque_servo", "opspace_controller.node":
          "opspace_controller", "opspace_controller.dynamics_node": "dynamics_coefficients",
          "force_sensor_driver.node": "force_sensor_driver"}
-CLK = os.sysconf("SC_CLK_TCK")
 
 
 def _children_cpu(parent: int) -> dict[str, float]:
     """CPU time [s] (user + system, /proc) of each node process ``fgraph up`` started, by node name
     (the recorder as 'recorder')."""
     out = {}
-    for entry in Path("/proc").iterdir():
-        try:
-            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            if not entry.name.isdigit() or int(stat[1]) != parent:
-                continue
-            cmd = (entry / "cmdline").read_bytes().decode(errors="replace")
-        except (OSError, ValueError, IndexError):
-            continue
+    for cmd, cpu in children_cpu_seconds(parent):
         name = next((n for mod, n in NAMES.items() if f"from {mod} import" in cmd),
                     "recorder" if "record" in cmd else None)
         if name:
-            out[name] = (int(stat[11]) + int(stat[12])) / CLK
+            out[name] = cpu
     return out
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from force_graph import progress
 from force_sensor_driver import (LordStream, LordStreamConfig, LowPassConfig, SgtoftConfig,
                                  SgtoftDriver, schedule_stats, tool_weight_wrench)
+from proc_stat import cpu_seconds  # noqa: E402 (bench/, the script's folder)
 
 PAPER_SGTOFT_US = 60.0          # Fig 3, MC3200
 PAPER_TRANSFER_US = 20.0 + 60.0  # sec. 5.5: ~20 us handler + 60 us overhead per value
@@ -113,13 +114,6 @@ GRAPH_CASES = (("lord1993 416 Hz, all", dict(preset="lord1993", decimation="all"
                ("modern 2 kHz, all", dict(preset="modern", set_rate=2000.0, decimation="all")))
 
 
-def _proc_cpu_s(pid: int) -> float:
-    """utime + stime of a process, s (Linux /proc)."""
-    import os
-    fields = open(f"/proc/{pid}/stat").read().rpartition(")")[2].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def graph_run(seconds: float, domain_id: int, params: dict) -> dict:
     """Run the node process for ``seconds`` of steady state; figures at the consumer."""
     import os
@@ -160,9 +154,9 @@ def graph_run(seconds: float, domain_id: int, params: dict) -> dict:
         probe.spin(until=lambda: len(wrenches) > 50 or not proc.alive, timeout=30.0)
         if not wrenches:
             raise RuntimeError("node produced no wrench:\n" + proc.output())
-        g0, w0, c0, t0 = len(gauges), len(wrenches), _proc_cpu_s(proc.popen.pid), time.time_ns()
+        g0, w0, c0, t0 = len(gauges), len(wrenches), cpu_seconds(proc.popen.pid), time.time_ns()
         probe.spin(timeout=seconds)
-        g1, w1, c1, t1 = len(gauges), len(wrenches), _proc_cpu_s(proc.popen.pid), time.time_ns()
+        g1, w1, c1, t1 = len(gauges), len(wrenches), cpu_seconds(proc.popen.pid), time.time_ns()
         probe.spin(until=lambda: len(diags) > 0 and time.time_ns() - t1 > 0.6e9, timeout=2.0)
         values = {kv.key: kv.value for st in diags[-1].status if st.name == "/force_sensor_driver"
                   for kv in st.values}

@@ -26,15 +26,11 @@ import sys
 import time
 
 from force_graph import dds_config, progress, qos
+from proc_stat import cpu_seconds  # noqa: E402 (bench/, the script's folder)
 
 EXECUTORS = ("listener", "waitset", "paced")
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TOPIC = "/bench/wakeup"
-
-
-def _cpu_s(pid: int) -> float:
-    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _share(cpu0: float, cpu1: float, wall: float) -> float:
@@ -43,12 +39,12 @@ def _share(cpu0: float, cpu1: float, wall: float) -> float:
 
 def bare_loop(rate: float, seconds: float) -> float:
     period, pid = 1.0 / rate, os.getpid()
-    c0, t0 = _cpu_s(pid), time.monotonic()
+    c0, t0 = cpu_seconds(pid), time.monotonic()
     nxt = t0
     while time.monotonic() - t0 < seconds:
         nxt += period
         time.sleep(max(0.0, nxt - time.monotonic()))
-    return _share(c0, _cpu_s(pid), time.monotonic() - t0)
+    return _share(c0, cpu_seconds(pid), time.monotonic() - t0)
 
 
 def idle_timer(domain: int, executor: str, rate: float, seconds: float) -> float:
@@ -56,9 +52,9 @@ def idle_timer(domain: int, executor: str, rate: float, seconds: float) -> float
     with Node("bench_idle", domain_id=domain, executor=executor, install_signal_handlers=False) as node:
         node.create_timer(1.0 / rate, lambda: None)
         node.spin(timeout=0.5)
-        c0, t0 = _cpu_s(os.getpid()), time.monotonic()
+        c0, t0 = cpu_seconds(os.getpid()), time.monotonic()
         node.spin(timeout=seconds)
-        return _share(c0, _cpu_s(os.getpid()), time.monotonic() - t0)
+        return _share(c0, cpu_seconds(os.getpid()), time.monotonic() - t0)
 
 
 def role_sub(domain: int, executor: str, reliable: bool, rate: float) -> None:
@@ -88,9 +84,9 @@ def fan_out(domain: int, executor: str, reliable: bool, rate: float, seconds: fl
             node.create_timer(1.0 / rate, lambda: pub.publish(msg))
             node.spin(timeout=1.0)
             pids = [os.getpid()] + [s.pid for s in subs]
-            c0, t0 = [_cpu_s(p) for p in pids], time.monotonic()
+            c0, t0 = [cpu_seconds(p) for p in pids], time.monotonic()
             node.spin(timeout=seconds)
-            c1, wall = [_cpu_s(p) for p in pids], time.monotonic() - t0
+            c1, wall = [cpu_seconds(p) for p in pids], time.monotonic() - t0
     finally:
         for s in subs:
             s.terminate()
