@@ -17,7 +17,6 @@ the robot data's ranges.
 from __future__ import annotations
 
 import time
-from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +28,7 @@ from force_graph.joints import JointOrder
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, load_schema
 from force_graph.services import add_set_bool, add_trigger
+from force_graph.delay import PeriodDelay
 from force_graph.startup import announce
 from sim_plant.build import build_plant
 from sim_plant.outputs import COUNTERS, clock_msg, report, state_messages, state_publishers
@@ -52,7 +52,7 @@ class SimPlantNode(RealtimeStepping, Node):
         self.start_readers = p.lockstep_start_readers
         self.plant, names, q0, self.u_max = build_plant(p)
         self.joints, self._zero = JointOrder(names, self.diagnostics), np.zeros(len(names))
-        self._fifo = deque([self._zero] * p.lockstep_delay) if p.mode == "lockstep" and p.lockstep_delay else None
+        self._delay = PeriodDelay(p.lockstep_delay if p.mode == "lockstep" else 0, self._zero)  # lockstep_delay
         self.period_ns = int(round(self.period * 1e9))
         self.cmd_timeout_ns = int(round((p.command_timeout or 3 * self.period) * 1e9))
         # k: periods stepped; epoch_ns: realtime t_0 on the system clock (0 in lockstep)
@@ -115,9 +115,7 @@ class SimPlantNode(RealtimeStepping, Node):
         self._publish()
 
     def _advance(self, u: np.ndarray) -> None:
-        if self._fifo is not None:                         # lockstep_delay: U of t_(k-d) drives period k
-            self._fifo.append(u)
-            u = self._fifo.popleft()
+        u = self._delay(u)                                 # lockstep_delay: U of t_(k-d) drives period k
         t0 = time.perf_counter()
         if not self.paused:
             self._out = self.plant.step_control_period(u, self.period)

@@ -7,7 +7,7 @@ Called once per control period. Block summary (Drake-style):
   optional motor velocities [rad/s] for friction compensation;
 - output: amplifier commands U [V] (eq 17), saturated to +-u_max;
 - state: one free and one constrained compensator per joint (eq 23 or a redesign),
-  the active selection, and a FIFO of whole-period computation delay.
+  the active selection, and the whole periods of computation delay (``PeriodDelay``).
 
 Per joint:  U = sat( U_ff + U_fc + C(z)[g_s gamma_d, g_s gamma_3] ),
   U_ff = feedforward_gain * gamma_d / (N k_m g_a)          (static inverse of eqs 17, 19)
@@ -18,11 +18,11 @@ the total saturated command.
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
+from force_graph.delay import PeriodDelay
 from torque_servo.actuator_model import ActuatorParams
 from torque_servo.compensator import REFERENCE_PATHS, CompensatorCoeffs, DiscreteCompensator
 from torque_servo.design import PAPER_EQ23_CONSTRAINED, PAPER_EQ23_FREE
@@ -53,8 +53,8 @@ class ServoConfig:
     friction_comp_velocity_band: float = 0.5
     """Motor speed [rad/s] above which the motion direction alone sets the compensation sign."""
     computation_delay_s: float = 0.0
-    """Sensor-read to command delay [s] (paper: 0.4 ms). Whole periods are applied here as a
-    FIFO; the fractional remainder is exposed as ``actuation_offset_s`` for the plant harness."""
+    """Sensor-read to command delay [s] (paper: 0.4 ms). Whole periods are applied here
+    (``PeriodDelay``); the fractional remainder is exposed as ``actuation_offset_s`` for the plant harness."""
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
@@ -143,7 +143,7 @@ class TorqueServoLaw:
         self._active = np.zeros(self.n, dtype=bool)
         self._primed = False
         self._last_u = np.zeros(self.n)
-        self._fifo = deque([np.zeros(self.n)] * self.delay_periods)
+        self._delay = PeriodDelay(self.delay_periods, np.zeros(self.n))
         self.saturated = np.zeros(self.n, dtype=bool)
 
     def preload(self, tau_desired, tau_measured) -> None:
@@ -213,7 +213,4 @@ class TorqueServoLaw:
             self.saturated[j] = comp.saturated or abs(v + e) > top
         self._last_u = u
         self._primed = True
-        if self.delay_periods:
-            self._fifo.append(u)
-            return self._fifo.popleft().copy()
-        return u.copy()
+        return self._delay(u).copy()

@@ -8,12 +8,12 @@ periods, the coefficients every ``coeff_every``; the force measurement is the pl
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from force_graph import progress
+from force_graph.delay import PeriodDelay
 from opspace_controller.coeff_msg import make_dynamics
 from opspace_controller.lockstep import Grid
 from opspace_controller.servo import OpspaceServo, ServoConfig, VelocityEstimator
@@ -77,7 +77,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         v_init = np.linalg.solve(J, np.array([0, 0, -v0, 0, 0, 0]))
     out = plant.reset(q0, v_init)
     law = arm_law(1.0 / PERIOD, PAPER_DELAY, friction_compensation, transport_design_s) if inner_loop else None
-    fifo = deque([np.zeros(6)] * transport_periods)
+    transport = PeriodDelay(transport_periods, np.zeros(6))
     kmga_n = np.array([d.gear_ratio * d.torque_constant * d.amp_gain for d in plant.drives])
     u_max = np.array([d.amp_limit for d in plant.drives])
     sgrid, cgrid = Grid(int(round(1e9 / servo_rate))), Grid(int(round(1e9 / coeff_rate)))   # as the lockstep graph
@@ -121,9 +121,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
             u = law(tau, out.torque_measured, None, motor_velocity=w_prev)
         else:
             u = np.clip(tau / kmga_n, -u_max, u_max)
-        if transport_periods:
-            fifo.append(u)
-            u = fifo.popleft()
+        u = transport(u)
         out = plant.step_control_period(u, PERIOD)
         plant_rec.append(((k + 1) * PERIOD, bool(out.in_contact), float(out.normal_force)))
         w_prev, th_prev = (out.motor_angle - th_prev) / PERIOD, out.motor_angle
