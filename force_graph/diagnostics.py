@@ -124,9 +124,15 @@ class LoopReport:
     """What every control node reports about its loop: achieved rate, timer jitter/overruns,
     and input -> output latency percentiles (source timestamp of the sample answered -> now)."""
 
-    def __init__(self, window: int = 4096):
+    def __init__(self, window: int = 4096, compute: bool = False):
         self._lat: deque = deque(maxlen=window)
+        self._compute: deque = deque(maxlen=window)
+        self.reports_compute = compute          # compute_time_p*_s listed ("nan" until the first run)
         self._ref = (time.monotonic(), 0)
+
+    def compute_time(self, seconds: float) -> None:
+        """One run of the law took ``seconds`` [s] (reported as compute_time_p50_s / _p99_s)."""
+        self._compute.append(seconds)
 
     def latency(self, source_timestamp_ns: int | None) -> None:
         if source_timestamp_ns:
@@ -144,3 +150,7 @@ class LoopReport:
         lat = np.array(self._lat)
         for q in (50, 99):
             d.set(f"latency_p{q}_s", f"{np.percentile(lat, q):.3e}" if lat.size else "nan")
+        if self.reports_compute:
+            ts = np.array(self._compute)
+            for q in (50, 99):
+                d.set(f"compute_time_p{q}_s", f"{np.percentile(ts, q):.3e}" if ts.size else "nan")

@@ -69,7 +69,7 @@ class CommandInputs:
             return self._refuse("schedule", f"command stamped {stamp * 1e-9:.3f} s, more than {SCHEDULE_HORIZON_S:g} s "
                                 f"after the latest joint state ({self._latest[0] * 1e-9:.3f} s) or {MAX_SCHEDULED} "
                                 f"pending (queue {len(self._schedule)}); stamp 0 applies a command at once")
-        self._seq = getattr(self, "_seq", 0) + 1
+        self._seq += 1
         self._schedule.append((stamp, self._seq, apply))
         self._schedule.sort(key=lambda x: (x[0], x[1]))
 
@@ -84,10 +84,8 @@ class CommandInputs:
             c = from_msg(msg, self.n, self.m, self._index)
         except ValueError as exc:
             return self._refuse("coefficients", f"coefficients: {exc}")
-        self.coeffs[stamp_to_ns(msg.header.stamp)] = c
-        for k in sorted(self.coeffs)[:-8]:
-            del self.coeffs[k]
-        self._answer()
+        self.inputs.add_coefficients(stamp_to_ns(msg.header.stamp), c)
+        self.loop.arrived()
 
     def _on_wrench(self, msg) -> None:
         w = wrench_vector(msg.wrench)
@@ -95,8 +93,8 @@ class CommandInputs:
             return self._refuse("nonfinite", "wrench")
         if msg.header.frame_id not in ("ft_sensor", "tool0", "base_link", ""):
             return self._refuse("frame", f"wrench in frame {msg.header.frame_id!r}")
-        self.wrenches.add(stamp_to_ns(msg.header.stamp), (msg.header.frame_id, w))
-        self._answer()
+        self.inputs.wrenches.add(stamp_to_ns(msg.header.stamp), (msg.header.frame_id, w))
+        self.loop.arrived()
 
     def _to_base(self, frame: str, w6: np.ndarray, q: np.ndarray):
         R_s, p_s = self.servo.sensor_pose(q)
@@ -143,7 +141,7 @@ class CommandInputs:
         strategy = int(msg.strategy)
         key = (strategy, on, off, *(np.asarray(x, dtype=float).tobytes() for x in (
             sel.S_f, sel.sigma_f, sel.S_tau, sel.sigma_tau, g.kp, g.kv, g.kf_p, g.kf_i, g.kv_f)))
-        if key == getattr(self, "_task_key", None):
+        if key == self._task_key:
             return                                   # the same spec again (a latched re-delivery): no new blend
         self._task_key = key
 
@@ -151,5 +149,3 @@ class CommandInputs:
             self._use_strategy(t, strategy, sel, g, on, off)
             self.p.strategy = strategy
         self._apply_at(stamp_to_ns(msg.header.stamp), apply)
-
-    # ------------------------------------------------------------------ loop

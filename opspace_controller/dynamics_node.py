@@ -4,8 +4,8 @@ Consumes  joint_states            sensor_msgs/JointState  q [rad], qd [rad/s] (b
 Produces  dynamics/coefficients   force_graph_msgs/DynamicsCoefficients  J, A, Lambda (eq. 18 / 51),
                                   Jbar (eq. 52), B~, C~ (eqs. 36-40), g, s(q) and the singular subspace
                                   (sec. VIII), compute time; /diagnostics
-realtime: a timer at ``rate`` computes from the latest joint state.
-lockstep: one message per crossing of the ``1/rate`` grid by the joint_states stamps (the first
+The loop is a force_graph.control_loop.ControlLoop at ``rate``: realtime, a timer computes from the
+latest joint state; lockstep, one message per crossing of the ``1/rate`` grid by the joint_states stamps (the first
 sample and every sample t_k with floor(t_k rate) > floor(t_{k-1} rate)), stamped t_k -- the servo
 applies the same rule to know which coefficients to wait for.  Bad joint states (NaN, wrong length,
 unknown names) are counted (rejected_*) and never used; near a singularity (s(q) <= s0) the message
@@ -14,11 +14,10 @@ says so, Lambda acts in the well-conditioned subspace, and /diagnostics counts i
 from __future__ import annotations
 
 import time
-from collections import deque
-
 import numpy as np
 
 from force_graph.clock import ns_to_stamp, stamp_to_ns
+from force_graph.control_loop import ControlLoop
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, ParameterDecl as P, ParameterSchema
 from force_graph.startup import announce
@@ -47,28 +46,22 @@ class DynamicsCoefficientsNode(Node):
 
     def __init__(self, args=None):
         super().__init__("dynamics_coefficients", args=args)
-        p = self.declare_parameters(SCHEMA)
-        self.p = p
-        self.prefer_executor_for(p.mode == "realtime")
+        p = self.p = self.declare_parameters(SCHEMA)
+        self.loop = ControlLoop(self, p.mode, self._compute, trigger="timer", rate=p.rate, repeat=True,
+                                compute_times=True)
         self.law = make_dynamics(p.robot, p.control_frame, p.task_axes, p.singularity_threshold, p.tool, p.armature)
         self.names = self.law.joint_names
         self._index = {x: i for i, x in enumerate(self.names)}
-        self.period_ns = int(round(1e9 / p.rate))
-        self._latest, self._last_stamp, self._done = None, None, 0
-        self._times = deque(maxlen=2048)
-        self._singular = False
-        self._rate_ref = (time.monotonic(), 0)
+        self._done, self._singular = 0, False
         self.pub = self.create_publisher("force_graph_msgs/msg/DynamicsCoefficients", "dynamics/coefficients")
         # realtime: the newest joint state is taken at each update (no wake-up and decode per 500 Hz
         # state); lockstep: every state, an update at each grid point
-        realtime = p.mode == "realtime"
-        self.states = self.create_input("sensor_msgs/msg/JointState", "joint_states", self._on_states, polled=realtime)
+        self.loop.input("sensor_msgs/msg/JointState", "joint_states", self._on_states, latest=True)
         for key in ("rejected_nonfinite", "rejected_length", "rejected_names", "singular_updates", "failed_updates"):
             self.diagnostics.count(key, 0)
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
-        if p.mode == "realtime":
-            self.create_timer(1.0 / p.rate, self._tick)
+        self.loop.start()
         announce(self, f"mode {p.mode}, {p.rate:g} Hz, {p.robot}, control frame {p.control_frame}", "joint states")
 
     def _on_states(self, msg) -> None:
@@ -81,20 +74,11 @@ class DynamicsCoefficientsNode(Node):
             self.diagnostics.count(f"rejected_{bad}")
             self.get_logger().warn(f"refused joint state ({bad})", throttle_s=1.0)
             return
-        stamp = stamp_to_ns(msg.header.stamp)
-        self._latest = (stamp, q, qd)
-        if self.p.mode == "lockstep":
-            due = self._last_stamp is None or stamp // self.period_ns > self._last_stamp // self.period_ns
-            self._last_stamp = stamp
-            if due:
-                self._compute(stamp, q, qd)
+        self.loop.sample(stamp_to_ns(msg.header.stamp), (q, qd, int(msg.sample_info.source_timestamp)))
 
-    def _tick(self) -> None:
-        self.states.poll()
-        if self._latest is not None:
-            self._compute(*self._latest)
-
-    def _compute(self, stamp: int, q: np.ndarray, qd: np.ndarray) -> None:
+    def _compute(self, stamp: int, _t: float, item) -> None:
+        """Eqs. (18), (36)-(40), (51)-(52) at the joint state stamped ``stamp`` [ns]."""
+        q, qd, src = item
         t0 = time.perf_counter()
         try:
             c = self.law(q, qd)
@@ -108,7 +92,8 @@ class DynamicsCoefficientsNode(Node):
         ns_to_stamp(stamp, msg.header.stamp)
         msg.header.frame_id = "base_link"
         self.pub.publish(msg)
-        self._times.append(dt)
+        self.loop.compute_time(dt)
+        self.loop.latency(src)
         self._done += 1
         if c.singular:
             self.diagnostics.count("singular_updates")
@@ -119,15 +104,9 @@ class DynamicsCoefficientsNode(Node):
         self.diagnostics.set("singularity_measure", f"{c.s:.4g}")
 
     def _report(self) -> None:
-        d, now = self.diagnostics, time.monotonic()
-        t0, n0 = self._rate_ref
-        d.set("rate_achieved_hz", f"{(self._done - n0) / max(now - t0, 1e-9):.2f}")
-        self._rate_ref = (now, self._done)
-        ts = np.array(self._times)
-        for qq in (50, 99):
-            d.set(f"compute_time_p{qq}_s", f"{np.percentile(ts, qq):.3e}" if ts.size else "nan")
+        d = self.diagnostics
+        self.loop.report(self._done)
         d.set("published", self._done)
-        d.set("mode", self.p.mode)
         bad = sum(d.counters[f"rejected_{k}"] for k in ("nonfinite", "length", "names"))
         d.status(1 if (self._singular or bad) else 0,
                  ("singular neighbourhood" if self._singular else "ok") + f", {bad} refused joint states")

@@ -2,7 +2,7 @@
 
 Every node sees the same /joint_states stamps t_0, t_1, ... (sim_plant lockstep).  A level running
 at rate r acts on the samples that cross its grid: the first sample, and t_k with
-floor(t_k r) > floor(t_{k-1} r) (:class:`Grid`).  dynamics_coefficients publishes coefficients
+floor(t_k r) > floor(t_{k-1} r) (:class:`force_graph.lockstep.Grid`).  dynamics_coefficients publishes coefficients
 stamped with such a sample; opspace_controller, applying the same rule with the coefficient rate,
 knows the stamp it must use at t_k and waits for it.  Wrenches arrive in acquisition order, so
 the latest wrench acquired <= t_k - D is final as soon as one acquired after t_k - D has arrived
@@ -12,26 +12,6 @@ plant's samples only: the graph is deterministic.
 from __future__ import annotations
 
 import bisect
-
-
-class Grid:
-    """Which samples a level at ``period_ns`` acts on."""
-
-    def __init__(self, period_ns: int):
-        if period_ns <= 0:
-            raise ValueError("period_ns must be > 0")
-        self.period_ns = int(period_ns)
-        self._last: int | None = None
-        self.latest_due: int | None = None
-        """Stamp of the latest sample that crossed the grid [ns]."""
-
-    def due(self, stamp: int) -> bool:
-        """Feed the next sample stamp; True when the level acts on it."""
-        d = self._last is None or stamp // self.period_ns > self._last // self.period_ns
-        self._last = stamp
-        if d:
-            self.latest_due = stamp
-        return d
 
 
 class WrenchBuffer:
@@ -63,3 +43,42 @@ class WrenchBuffer:
 
     def latest(self):
         return (self.stamps[-1], self.items[-1]) if self.stamps else None
+
+
+class ServoInputs:
+    """The coefficients and wrench a servo step at t_k uses.  ``deterministic`` (lockstep): the
+    coefficients stamped at t_k's coefficient grid point (``cstamp``) and the latest wrench acquired
+    <= t_k - ``delay_ns``, each the latest when it is missing, no wrench before ``from_ns`` (a tare);
+    otherwise (realtime) the latest of each."""
+
+    def __init__(self, deterministic: bool, delay_ns: int, from_ns: int, keep_coefficients: int = 8):
+        self.deterministic, self.delay_ns, self.from_ns, self.keep = deterministic, delay_ns, from_ns, keep_coefficients
+        self.coeffs: dict[int, object] = {}
+        self.wrenches = WrenchBuffer()
+
+    def add_coefficients(self, stamp: int, c) -> None:
+        self.coeffs[stamp] = c
+        for k in sorted(self.coeffs)[:-self.keep]:
+            del self.coeffs[k]
+
+    def latest_coefficients(self):
+        return (max(self.coeffs), self.coeffs[max(self.coeffs)]) if self.coeffs else None
+
+    def coefficients(self, cstamp: int | None):
+        """(stamp, coefficients) for a step whose grid point is ``cstamp`` [ns], or None."""
+        if self.deterministic and cstamp in self.coeffs:
+            return cstamp, self.coeffs[cstamp]
+        return self.latest_coefficients()
+
+    def wrench_used(self, s: int) -> bool:
+        return not self.deterministic or s >= self.from_ns
+
+    def wrench_due(self, s: int) -> bool:
+        """Deterministic: may a wrench the step at ``s`` uses still arrive?"""
+        return self.deterministic and self.wrench_used(s) and not self.wrenches.ready(s, self.delay_ns)
+
+    def wrench(self, s: int):
+        """(stamp, (frame, w)) for a step at ``s`` [ns], or None."""
+        if not self.wrench_used(s):
+            return None
+        return (self.deterministic and self.wrenches.pick(s, self.delay_ns)) or self.wrenches.latest()

@@ -1,6 +1,7 @@
-"""torque_servo's command input (a mixin of TorqueServoNode): JointTorqueCommand -> the desired joint
-torques gamma_d [N m] and constrained flags, through command authority, the joint-name order, the
-torque and rate limits and the command watchdog; in lockstep also the command each sample waits for."""
+"""torque_servo's command input: JointTorqueCommand -> the desired joint torques gamma_d [N m] and the
+constrained flags, through the joint-name order, the torque and rate limits and the command
+watchdog; in lockstep also the command each sample waits for (the controller's answer to t_k is
+stamped >= t_k)."""
 from __future__ import annotations
 
 import numpy as np
@@ -8,30 +9,33 @@ import numpy as np
 from force_graph.clock import stamp_to_ns
 
 
-class TorqueCommandInput:
-    """Needs from the node: authority, mode, joints, limits, wd, lockstep, diagnostics, future_ns,
-    _vel, _sensor_stamps, _cmd_seen, now() and get_logger(); sets tau_d and cons."""
+class TorqueCommand:
+    """The latest good command (``tau_d``, ``cons``); ``seen``: the newest stamp a command answered [ns].
+    ``admit`` (the command authority) is set once the subscription exists."""
 
-    def _on_command(self, msg) -> None:
-        if not self.authority.admit(msg):
+    def __init__(self, loop, joints, limits, wd, diagnostics, log, future_ns: int):
+        self.loop, self.joints, self.limits, self.wd, self.diag, self.log = loop, joints, limits, wd, diagnostics, log
+        self.future_ns, self.admit, self.seen = future_ns, None, -1
+        self.tau_d, self.cons = np.zeros(joints.n), np.zeros(joints.n, dtype=bool)
+
+    def take(self, msg) -> None:
+        if not self.admit(msg):
             return
         stamp = stamp_to_ns(msg.header.stamp)
-        newest = max(self._vel.newest, self._sensor_stamps.newest)
-        if self.mode == "lockstep" and stamp > newest + self.future_ns:     # answers no sample we know
-            self.diagnostics.count("rejected_stamp")
-            return self.get_logger().warn(f"refused a command stamped {stamp * 1e-9:.4f} s: no such sample", 1.0)
+        if not self.loop.plausible(stamp, self.future_ns):          # lockstep: answers no sample we know
+            self.diag.count("rejected_stamp")
+            return self.log(f"refused a command stamped {stamp * 1e-9:.4f} s: no such sample", 1.0)
         flags = list(msg.constrained) or [False] * self.joints.n
         tau = self.joints.take(msg.name, msg.torque)
         cons = self.joints.take(msg.name, np.asarray(flags, dtype=float)) if tau is not None else None
         if tau is None or cons is None:                  # refused: the last good command stays in force
-            self.get_logger().warn("refused JointTorqueCommand; last good command kept", throttle_s=1.0)
+            self.log("refused JointTorqueCommand; last good command kept", 1.0)
         else:
-            self.tau_d, clamped, rated = self.limits(stamp * 1e-9 if self.mode == "lockstep" else self.now(), tau)
-            self.diagnostics.count("clamped_torque", int(clamped.sum()))
-            self.diagnostics.count("clamped_torque_rate", int(rated.sum()))
+            t = self.loop.time(stamp)
+            self.tau_d, clamped, rated = self.limits(t, tau)
+            self.diag.count("clamped_torque", int(clamped.sum()))
+            self.diag.count("clamped_torque_rate", int(rated.sum()))
             self.cons = cons > 0.5
-            self.wd.command_received(stamp * 1e-9 if self.mode == "lockstep" else self.now())
-        if self.mode == "lockstep":                      # the controller answered sample <= stamp
-            self._cmd_seen = max(self._cmd_seen, stamp)
-            self.lockstep.arrived("command")
-            self.lockstep.poll()
+            self.wd.command_received(t)
+        self.seen = max(self.seen, stamp)                 # the controller answered samples <= stamp
+        self.loop.arrived("command")

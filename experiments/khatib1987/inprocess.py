@@ -15,7 +15,7 @@ import numpy as np
 from force_graph import progress
 from force_graph.delay import PeriodDelay
 from opspace_controller.coeff_msg import make_dynamics
-from opspace_controller.lockstep import Grid
+from force_graph.lockstep import Grid
 from opspace_controller.servo import OpspaceServo, ServoConfig, VelocityEstimator
 from opspace_controller.task import TaskGains, TaskSelection
 from robot_models import PUMA560_QN

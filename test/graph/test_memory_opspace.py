@@ -58,7 +58,7 @@ class _Driver:
             ns_to_stamp(s, js.header.stamp)
             node._on_states(js)
             if realtime:
-                node._tick()
+                node.loop.tick()
 
 
 @pytest.fixture(params=["realtime", "lockstep"])

@@ -3,7 +3,8 @@ import numpy as np
 import pinocchio as pin
 
 from opspace_controller.inputs import by_name, pose_from_msg, wrench_to_base
-from opspace_controller.lockstep import Grid, WrenchBuffer
+from force_graph.lockstep import Grid
+from opspace_controller.lockstep import WrenchBuffer
 
 
 def test_by_name_reorders_and_refuses():
