@@ -1,6 +1,6 @@
 """Routine timing table beside Volpe & Khosla 1993 Fig 3 (MC3200 column), our Python implementations.
 
-    .venv/bin/python bench/routine_timing.py [--reps 2000] [--batches 7]
+    .venv/bin/python bench/routine_timing.py [--reps 2000] [--batches 7] [--out DIR]
 
 Each row times the same routine as the paper's (per call, median over batches of ``reps`` calls,
 in-process, no middleware): sgtoft() on the Lord 15-50 emulation, forward kinematics + Jacobian and
@@ -8,14 +8,17 @@ inverse dynamics on Pinocchio (robot_models PUMA 560 + tool), the opspace_contro
 steps, the composite Cartesian laws of Fig 3 (x, xg, xfg, xfct, imp, impct) built from them, and the
 whole 300 Hz servo period (sgtoft + FK/J + strategy + J^T + g + the torque_servo joint law).
 Figures depend on the machine and its load; never asserted.  from320s()/to320s() have no
-counterpart here (joint I/O is DDS: bench/dds_latency.py).
+counterpart here (joint I/O is DDS: bench/dds_latency.py).  ``--out DIR`` also writes the table as
+``DIR/routine_timing.json`` with the machine's load (docs/reproduction.md reads it).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -187,19 +190,33 @@ def _build_rows(reps: int, batches: int) -> list[tuple[str, float, str]]:
     return rows
 
 
+def write_json(rows: list, folder: Path, reps: int, batches: int) -> Path:
+    """``folder/routine_timing.json``: the rows of :func:`build_rows` beside Fig 3, and the machine's load."""
+    out = [{"routine": name.strip(), "paper_us": PAPER_US.get(name), "ours_us": us, "what": what}
+           for name, us, what in rows]
+    f = Path(folder) / "routine_timing.json"
+    f.parent.mkdir(parents=True, exist_ok=True)
+    f.write_text(json.dumps({"source": "bench/routine_timing.py build_rows", "reps": reps, "batches": batches,
+                             "load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count(),
+                             "rows": out}, indent=1))
+    return f
+
+
 def main(argv=None) -> list:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=2000, help="calls per batch")
     ap.add_argument("--batches", type=int, default=7, help="batches (median reported)")
+    ap.add_argument("--out", type=Path, help="also write routine_timing.json into this folder")
     args = ap.parse_args(argv)
     rows = build_rows(args.reps, args.batches)
+    written = write_json(rows, args.out, args.reps, args.batches) if args.out else None
     print(f"{'routine':<34} {'MC3200 [us]':>11} {'ours [us]':>10}  what we time")
     for name, us, what in rows:
         paper = PAPER_US.get(name)
         print(f"{name:<34} {paper if paper is not None else '':>11} {us:10.1f}  {what}")
     print(f"{'from320s() / to320s()':<34} {'63 / 48':>11} {'-':>10}  joint I/O over DDS: bench/dds_latency.py")
     print("(Python 3 + numpy + Pinocchio, one core; the machine may be loaded: figures are indicative)")
-    progress.done(None, file=sys.stderr)
+    progress.done(written, file=sys.stderr)
     return rows
 
 
