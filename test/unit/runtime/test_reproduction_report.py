@@ -1,4 +1,5 @@
-"""docs/reproduction.md: rendered from the committed results, every number from a JSON key, links real."""
+"""docs/reproduction.md: rendered from the committed results and the papers' claims files, every number
+from a JSON key, links real; a malformed claims file is an error naming the file and the claim."""
 from __future__ import annotations
 
 import importlib.util
@@ -10,6 +11,7 @@ import shutil
 import pytest
 
 from experiments import report
+from experiments.common import keypath
 from experiments.common.output import REPO
 
 
@@ -65,6 +67,8 @@ def test_every_producer_folder_holds_json_and_copied_sources_are_named():
         assert files, f"{p.folder}: no JSON"
         if "-m" in p.command.split():
             assert importlib.util.find_spec(p.module) is not None, p.module
+        if p.capture:
+            assert importlib.util.find_spec(p.capture.split()[0]) is not None, p.capture
     readme = (report.DEFAULT_RESULTS / "README.md").read_text()
     for p in report.PRODUCERS.values():
         assert p.folder in readme, f"{p.folder} missing from results/README.md"
@@ -91,17 +95,19 @@ def test_key_paths_select_filter_and_quote():
     assert report.resolve(DATA, "rows[case=c].x") == [-3.0, 2.0]
     assert report.resolve(DATA, "rows[ok=true,case=c].x") == [2.0]
     assert report.resolve(DATA, "rows[v<0.1].x") == [2.0]
-    assert report.resolve(DATA, "rows[v!=0.2].case") == ["a, b", "c"]
+    assert report.resolve(DATA, "rows[v>0.1].x") == [-3.0]
+    assert report.resolve(DATA, "rows[v=null].x") == [1.0]
     assert report.resolve(DATA, "rows[-1].x") == [2.0]
     assert report.resolve(DATA, "check.l(2 tau_o)") == [0.61]
     assert report.resolve(DATA, 'check["k.with.dots"]') == [7]
     assert report.resolve(DATA, "rows[*].x") == [1.0, -3.0, 2.0]
 
 
-@pytest.mark.parametrize("path", ["rows[case=z].x", "rows[0].nope", "rows[9].x", "check[0]", "rows[case=c"])
+@pytest.mark.parametrize("path", ["rows[case=z].x", "rows[0].nope", "rows[9].x", "check[0]", "rows[case=c",
+                                  "rows[v!=0.2].x", "rows[v<=0.2].x", "rows[case<c].x"])
 def test_key_paths_that_do_not_resolve_are_clear_errors(path):
-    with pytest.raises(report.PathError) as e:
-        report.resolve(DATA, path)
+    with pytest.raises(keypath.PathError) as e:
+        keypath.resolve(DATA, path)
     assert path in str(e.value)
 
 
@@ -127,3 +133,107 @@ def test_every_markdown_link_of_the_report_resolves():
     assert links
     for link in links:
         assert (report.DEFAULT_OUT.parent / link).is_file(), link
+
+
+# --- the claims files (experiments/<paper>/claims.yaml) -------------------------------------------
+@pytest.mark.parametrize("paper", report.PAPER_ORDER)
+def test_every_claims_file_loads_and_each_key_path_resolves_in_its_producers_result(paper):
+    f = report.EXPERIMENTS / paper / "claims.yaml"
+    name, producers, claims = report.load_claims(f)
+    assert name == report.PAPERS[paper] and claims == [c for c in report.CLAIMS if c.paper == paper]
+    folders = {p.folder for p in producers}
+    assert all(folder.startswith(paper + "/") for folder in folders)
+    for c in claims:
+        for o in c.ours:
+            assert o.file.rsplit("/", 1)[0] in folders, f"{c.claim}: {o.file} is not this paper's result"
+            keypath.parse(o.key)
+            o.value(report.DEFAULT_RESULTS)      # resolves in the committed result
+
+
+GOOD = """\
+paper: Test 2000
+producers:
+  - folder: t/a
+    command: python -m experiments.t.a --out docs/experiments/results/t/a
+claims:
+  - claim: "Fig 1: the first"
+    paper_says: "1"
+    template: "{0:.1f} and {1}"
+    file: t/a/a.json
+    ours:
+      - rows[case=x].v
+      - key: rows[*].v
+        agg: count
+"""
+
+
+def _claims(tmp_path, text: str):
+    f = tmp_path / "t" / "claims.yaml"
+    f.parent.mkdir(exist_ok=True)
+    f.write_text(text)
+    return f
+
+
+def test_a_claims_file_in_the_schema_loads(tmp_path):
+    name, producers, claims = report.load_claims(_claims(tmp_path, GOOD))
+    assert name == "Test 2000" and [p.folder for p in producers] == ["t/a"]
+    assert claims[0].paper == "t" and claims[0].ours == (report.Ours("t/a/a.json", "rows[case=x].v"),
+                                                         report.Ours("t/a/a.json", "rows[*].v", "count"))
+
+
+@pytest.mark.parametrize("edit, problem", [
+    (("    template: \"{0:.1f} and {1}\"\n", ""), "missing template"),
+    (("paper_says: \"1\"", "paper_say: \"1\""), "unknown key(s) paper_say"),
+    (("rows[case=x].v", "rows[case=x.v"), "bad key path"),
+    (("rows[case=x].v", "rows[case!=x].v"), "bad selector"),
+    (("{1}", "{1} {2}"), "must use each of {0}..{1} once for the 2 values"),
+    (("agg: count", "agg: median"), "agg 'median' is not one of"),
+    (("    file: t/a/a.json\n", ""), "no file"),
+    (("paper_says: \"1\"", "paper_says: 1"), "paper_says must be a non-empty string"),
+    (("      - rows[case=x].v", "      - 3"), "ours[0]: expected a mapping, got int"),
+    (("    ours:", "   ours:"), "claims.yaml"),                          # a YAML syntax error: file and line
+])
+def test_a_malformed_claims_file_is_an_error_naming_file_and_claim(tmp_path, edit, problem):
+    old, new = edit
+    assert old in GOOD
+    f = _claims(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(report.ClaimsError) as e:
+        report.load_claims(f)
+    msg = str(e.value)
+    assert str(f) in msg and problem in msg
+    if "claims.yaml" != problem:
+        assert "claim 1 ('Fig 1: the first')" in msg
+
+
+def test_a_value_outside_every_producers_folder_is_an_error(tmp_path):
+    _claims(tmp_path, GOOD.replace("file: t/a/a.json", "file: t/b/b.json"))
+    with pytest.raises(report.ClaimsError, match=r"t/claims.yaml: claim 1 \('Fig 1: the first'\): t/b/b.json is in no"):
+        report.load_all(papers=("t",), root=tmp_path)
+
+
+def test_a_capture_command_names_its_producer_module(tmp_path):
+    f = _claims(tmp_path, GOOD.replace("command: python -m experiments.t.a --out docs/experiments/results/t/a",
+                                       "command: python -m experiments.report --capture a"))
+    with pytest.raises(report.ClaimsError, match="producer 1 \\('t/a'\\): .* needs capture: MODULE"):
+        report.load_claims(f)
+
+
+# --- the producers the report runs with --capture ----------------------------------------------------
+def test_capture_eq22_writes_the_json_the_eq22_row_reads(tmp_path):
+    assert sorted(report.CAPTURES) == ["eq22", "routine_timing"]
+    assert report.main(["--capture", "eq22", "--results", str(tmp_path)]) == 0
+    row = next(c for c in report.CLAIMS if report.producer_of(c).folder == "pfeffer1989/eq22")
+    assert report.render_row(row, tmp_path) == report.render_row(row, report.DEFAULT_RESULTS)
+
+
+def test_routine_timing_json_has_the_keys_the_timing_rows_read(tmp_path):
+    from bench import routine_timing       # imported, not exec'd: the bench exposes write_json
+    rows = [(name, 1.0, "what") for name in routine_timing.PAPER_US] + [("servo period", 2.0, "what")]
+    routine_timing.write_json(rows, tmp_path / "volpe_khosla1993" / "routine_timing", 5, 1)
+    committed = json.loads((report.DEFAULT_RESULTS / "volpe_khosla1993" / "routine_timing" /
+                            "routine_timing.json").read_text())
+    written = json.loads((tmp_path / "volpe_khosla1993" / "routine_timing" / "routine_timing.json").read_text())
+    assert list(written) == list(committed) and list(written["rows"][0]) == list(committed["rows"][0])
+    for c in report.CLAIMS:
+        if report.producer_of(c).folder == "volpe_khosla1993/routine_timing":
+            assert all(o.value(tmp_path) in (1.0, 2.0) for o in c.ours), c.claim
