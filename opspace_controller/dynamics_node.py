@@ -15,31 +15,20 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from pathlib import Path
 
 import numpy as np
 
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.node import Node, main_wrapper
-from force_graph.params import Check, ParameterDecl as P, ParameterSchema
+from force_graph.params import Check, load_schema
 from force_graph.startup import announce
-from opspace_controller.coeff_msg import ROBOTS, fill_msg, make_dynamics
+from opspace_controller.coeff_msg import fill_msg, make_dynamics
 from opspace_controller.inputs import by_name
 
-SCHEMA = ParameterSchema(
-    P("robot", "puma560", choices=ROBOTS, description="robot data (robot_models)"),
-    P("control_frame", "tool0", description="frame of J and Lambda: tool0, ft_sensor or a model frame"),
-    P("task_axes", [0, 1, 2, 3, 4, 5], description="rows of the 6-D Jacobian in the task (0-2 linear, 3-5 angular)"),
-    P("mode", "realtime", choices=("realtime", "lockstep"), description="own timer, or one message per "
-      "1/rate grid crossing of the joint_states stamps"),
-    P("rate", 100.0, unit="Hz", range=(1.0, 1000.0), description="coefficient rate (COSMOS: 100 Hz)"),
-    P("singularity_threshold", 0.02, unit="m/rad", range=(0.0, 10.0), description="s0 of eq. (70) on "
-      "sigma_min(J)"),
-    P("tool", True, description="PUMA: the tool's inertia in A, tool0 at its tip (robot_models ToolParams)"),
-    P("armature", False, description="rotor inertia J_m N^2 in A (rigid arm driven open loop)"),
-    P("diagnostics_period", 1.0, unit="s", range=(0.01, 60.0), description="/diagnostics period"),
-    checks=[Check("task_axes", lambda v: None if v.task_axes and len(set(v.task_axes)) == len(v.task_axes) and
-                  all(isinstance(a, int) and 0 <= a < 6 for a in v.task_axes) else "distinct integers 0..5")],
-)
+SCHEMA = load_schema(Path(__file__).with_name("dynamics_parameters.yaml"), checks=[
+    Check("task_axes", lambda v: None if v.task_axes and len(set(v.task_axes)) == len(v.task_axes) and
+          all(isinstance(a, int) and 0 <= a < 6 for a in v.task_axes) else "distinct integers 0..5")])
 
 
 class DynamicsCoefficientsNode(Node):
