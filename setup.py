@@ -58,7 +58,9 @@ setup(
     package_data={"force_graph": ["cyclonedds.xml"], "force_graph_bringup": ["presets/*.yaml"],
                   "msg_defs": ["msg/*.msg", "srv/*.srv", "srv/*/*.srv", "package.xml", "CMakeLists.txt"],
                   "torque_servo": ["parameters.yaml"], "sim_plant": ["parameters.yaml"],
-                  "force_sensor_driver": ["parameters.yaml"], "opspace_controller": ["*.yaml"]},
+                  "force_sensor_driver": ["parameters.yaml"], "robot_description": ["parameters.yaml"],
+                  # parameters.yaml (opspace_controller), dynamics_parameters.yaml (dynamics_coefficients)
+                  "opspace_controller": ["*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),

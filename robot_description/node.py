@@ -13,11 +13,12 @@ JointState with NaN/inf, mismatched lengths or unknown names is counted in /diag
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from force_graph import msgs, qos
 from force_graph.clock import ns_to_stamp
 from force_graph.node import Node, main_wrapper
-from force_graph.params import Check, ParameterDecl, ParameterSchema
+from force_graph.params import Check, load_schema
 from force_graph.startup import announce
 from robot_models import ToolParams
 
@@ -29,22 +30,9 @@ TF_STATIC = qos.LATCHED
 #: tf2_ros broadcaster QoS: reliable, volatile, keep last 100.
 TF = qos.QosProfile(depth=100)
 
-SCHEMA = ParameterSchema(
-    ParameterDecl("publish_frequency", 50.0, unit="Hz", range=(0.1, 10000.0), dynamic=True,
-                  description="maximum /tf rate (one per /joint_states sample at most)"),
-    ParameterDecl("tool.mass", ToolParams.mass, unit="kg", range=(0.0, 50.0), description="tool mass m_e"),
-    ParameterDecl("tool.com_offset", ToolParams.com_offset, unit="m", range=(0.0, 1.0),
-                  description="tool centre of mass along ft_sensor z (l_e)"),
-    ParameterDecl("tool.tip_offset", ToolParams.tip_offset, unit="m", range=(0.0, 1.0),
-                  description="ft_sensor origin -> tool0 along ft_sensor z"),
-    ParameterDecl("surface.enabled", True, description="add the contact surface link"),
-    ParameterDecl("surface.point", [0.0, 0.0, 0.0], unit="m", length=3, range=(-10.0, 10.0),
-                  description="a point of the surface, frame base_link (sim_plant: 0, 0, contact.height)"),
-    ParameterDecl("surface.normal", [0.0, 0.0, 1.0], length=3, range=(-1.0, 1.0),
-                  description="surface normal, frame base_link"),
-    checks=[Check("surface.normal", lambda v: None if math.hypot(*v.surface_normal) > 1e-6
-                  else "surface.normal must not be zero")],
-)
+SCHEMA = load_schema(Path(__file__).with_name("parameters.yaml"), checks=[
+    Check("surface.normal", lambda v: None if math.hypot(*v.surface_normal) > 1e-6
+          else "surface.normal must not be zero")])
 
 
 class RobotStatePublisher(Node):
