@@ -1,8 +1,9 @@
 """Declared parameters: type, default, unit, range; refused at start when wrong.
 
-Every node declares its parameters once, as a :class:`ParameterSchema` at the top of its
-node module -- one :class:`ParameterDecl` each (name, default, unit, range or choices,
-description, ``dynamic``: may change at run time) plus named cross-checks -- and calls
+Every node declares its parameters once, in a YAML file beside its node module
+(``<package>/parameters.yaml``) that :func:`load_schema` reads into a :class:`ParameterSchema`
+-- one :class:`ParameterDecl` each (name, default, unit, range or choices, description,
+``dynamic``: may change at run time) plus named cross-checks given in Python -- and calls
 ``node.declare_parameters(SCHEMA)``.  ``--help``, ``docs/parameters.md`` and the parameter
 descriptors are generated from it.  Overrides come from ``-p`` and ``--params-file``; a value
 of the wrong type or out of range raises ``ParameterError`` naming the parameter, and an

@@ -14,6 +14,12 @@ from force_graph.launch import fgraph_argv, run_fgraph
 from force_graph.node import Node
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Each node's parameter declarations (force_graph.params.load_schema) and the modules that load them.
+PARAMETER_FILES = sorted(["force_sensor_driver/parameters.yaml", "opspace_controller/dynamics_parameters.yaml",
+                          "opspace_controller/parameters.yaml", "robot_description/parameters.yaml",
+                          "sim_plant/parameters.yaml", "torque_servo/parameters.yaml"])
+SCHEMA_MODULES = ["force_sensor_driver.node", "opspace_controller.dynamics_node", "opspace_controller.schema",
+                  "robot_description.node", "sim_plant.node", "torque_servo.node"]
 
 
 def test_pub_to_echo_round_trip(graph, domain_id):
@@ -133,3 +139,16 @@ def test_colcon_build_installs_executables(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
     assert "| `rate` | float |" in run.stdout
+    # every node's parameter declarations are installed beside its module, and load from there
+    assert sorted(str(f.relative_to(ROOT)) for f in ROOT.glob("*/*parameters.yaml")) == PARAMETER_FILES
+    for rel in PARAMETER_FILES:
+        assert (site / rel).is_file(), f"{rel} not installed (setup.py package_data)"
+    code = ("import importlib, sys\nfor name in sys.argv[1:]:\n"
+            "    module = importlib.import_module(name)\n    print(module.__file__, len(module.SCHEMA.decls))")
+    run = subprocess.run([sys.executable, "-c", code, *SCHEMA_MODULES], cwd=tmp_path,
+                         env={**os.environ, "PYTHONPATH": str(site)}, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    for line in run.stdout.splitlines():
+        path, count = line.rsplit(" ", 1)
+        assert Path(path).is_relative_to(site) and int(count) > 0, line
+    assert len(run.stdout.splitlines()) == len(SCHEMA_MODULES)
