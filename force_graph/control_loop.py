@@ -162,6 +162,9 @@ class Side:
         loop.need(name, lambda s, _: s in self._values or not (publishers() or self._values))
 
     def put(self, stamp: int, value: Any) -> None:
+        """The value stamped ``stamp`` [ns]; None (a refused message) is not kept."""
+        if value is None:
+            return
         if self.loop.lockstep:
             self._values.put(stamp, value)
         else:

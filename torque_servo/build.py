@@ -34,6 +34,11 @@ def safe_hold_on(p) -> bool:
     return p.stale_command_action == "gravity_hold" or (p.stale_command_action == "auto" and p.robot == "puma560")
 
 
+WATCHDOG_LOOK_S = 0.004
+"""Realtime: how often the sensor watchdog looks while the sensor is silent [s] (each sample pushes
+its first look to sensor_timeout after it, >= 10 ms: no wake-up while samples flow)."""
+
+
 def build(p, on_transition) -> SimpleNamespace:
     """law (servo_law or the PUMA's per-joint law), g_s [V/N m] and gear ratio N [-] per joint (eq 18),
     the watchdog (sensor and joint-state timeouts 0: 10 periods and at least 10 ms), the safe hold

@@ -17,6 +17,8 @@ class TorqueCommand:
         self.loop, self.joints, self.limits, self.wd, self.diag, self.log = loop, joints, limits, wd, diagnostics, log
         self.future_ns, self.admit, self.seen = future_ns, None, -1
         self.tau_d, self.cons = np.zeros(joints.n), np.zeros(joints.n, dtype=bool)
+        for key in ("rejected_stamp", "clamped_torque", "clamped_torque_rate"):
+            diagnostics.count(key, 0)
 
     def take(self, msg) -> None:
         if not self.admit(msg):

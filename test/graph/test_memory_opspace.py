@@ -49,11 +49,11 @@ class _Driver:
             s = k * 1_000_000
             if k % 10 == 0:
                 ns_to_stamp(s, self.coeffs.header.stamp)
-                node._on_coeffs(self.coeffs)
+                node.inputs.on_coefficients(self.coeffs)
             w = self.ws()
             w.header.frame_id, w.wrench.force.z = "ft_sensor", 3.0
             ns_to_stamp(s, w.header.stamp)
-            node._on_wrench(w)
+            node.inputs.on_wrench(w)
             js = self.js(name=list(node.names), position=(self.q0 + 1e-3 * np.sin(1e-3 * k)).tolist())
             ns_to_stamp(s, js.header.stamp)
             node._on_states(js)
@@ -77,14 +77,14 @@ def driven(request, domain_id):
 def test_memory_flat_over_10k_samples(driven):
     node = driven.node
     c = node.diagnostics.counters
-    steps0, holds0, sent0 = c["servo_steps"], c["holds"], node.pub.published
+    steps0, holds0, sent0 = c["servo_steps"], c["holds"], node.out.pub.published
     gc.collect()
     h0, b0 = heap_in_use_bytes(), sys.getallocatedblocks()
     driven.run(SAMPLES)
     gc.collect()
     grown, blocks = heap_in_use_bytes() - h0, sys.getallocatedblocks() - b0
     steps = c["servo_steps"] - steps0
-    assert node.pub.published - sent0 == (SAMPLES if node.p.mode == "lockstep" else steps)
+    assert node.out.pub.published - sent0 == (SAMPLES if node.p.mode == "lockstep" else steps)
     assert steps >= SAMPLES // 5 and c["holds"] == holds0                    # the law ran, no hold
     assert not any(v for k, v in c.items() if k.startswith("rejected_"))
     assert grown < NATIVE_BOUND, f"native heap grew {grown} B in {SAMPLES} samples ({steps} servo periods)"
