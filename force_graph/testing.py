@@ -19,8 +19,11 @@ take no fixture run on a domain of their own (201 + worker) instead of 0.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import itertools
 import os
+import tempfile
 import time
 from typing import Any, Callable
 
@@ -30,7 +33,10 @@ from . import dds_config, plugins
 
 DOMAIN_IDS = 200
 """Test domains are 1..DOMAIN_IDS, shared out among the xdist workers; 201.. are the workers' own."""
+MAX_DOMAIN_ID = 232
+"""The largest DDS domain id of the default port mapping."""
 _ids = None
+_held: dict[int, int] = {}          # reserved domain -> its lock file's descriptor
 LOG_LINES_ON_FAILURE = 30
 
 
@@ -42,22 +48,56 @@ def xdist_worker() -> tuple[int, int]:
     return index % count, count
 
 
+def _reserve(domain: int) -> bool:
+    """Hold domain ``domain`` for this process: an exclusive lock on a file of the machine's temporary
+    folder, so that concurrent test runs (two checkouts, two users, CI jobs) never share a domain."""
+    path = os.path.join(tempfile.gettempdir(), f"force_graph-test-domain-{domain}.lock")
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:                      # another user's lock file we may not open: theirs
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    with contextlib.suppress(OSError):
+        os.fchmod(fd, 0o666)             # a later run of another user may take it once we are done
+    _held[domain] = fd
+    return True
+
+
+def release_domain_id(domain: int) -> None:
+    """Give a reserved domain back (the process's exit does it too)."""
+    fd = _held.pop(domain, None)
+    if fd is not None:
+        os.close(fd)
+
+
 def next_domain_id() -> int:
-    """The next domain of this worker's share (ids ``1 + index + count * j``), from a pid-dependent
-    start, so that two concurrent test runs rarely collide and two workers of one run never do."""
+    """The next free domain of this worker's share (ids ``1 + index + count * j``, from a pid-dependent
+    start), reserved machine-wide until ``release_domain_id`` or the process's exit: two workers of
+    one run never collide, nor do two concurrent runs."""
     global _ids
     index, count = xdist_worker()
     share = DOMAIN_IDS // count
     if _ids is None:
         _ids = itertools.count(os.getpid() % share)
-    return 1 + index + count * (next(_ids) % share)
+    for _ in range(share):
+        domain = 1 + index + count * (next(_ids) % share)
+        if domain not in _held and _reserve(domain):
+            return domain
+    raise RuntimeError(f"no free test domain among {share} ids: {len(_held)} held here, the rest by other "
+                       "test runs on this machine")
 
 
 def pytest_configure(config) -> None:
     dds_config.ensure_config()       # this process and every child: the loopback-only configuration
     index, count = xdist_worker()
-    if count > 1:                    # a worker's fixture-less tests: its own domain, not the shared 0
-        os.environ.setdefault(dds_config.ENV_DOMAIN, str(DOMAIN_IDS + 1 + index))
+    if count > 1 and dds_config.ENV_DOMAIN not in os.environ:
+        # a worker's fixture-less tests: a domain of its own (not the shared 0), free machine-wide
+        own = next((d for d in range(DOMAIN_IDS + 1, MAX_DOMAIN_ID + 1) if _reserve(d)), DOMAIN_IDS + 1 + index)
+        os.environ[dds_config.ENV_DOMAIN] = str(own)
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -68,17 +108,20 @@ def pytest_runtest_makereport(item, call):
 
 
 @pytest.fixture
-def domain_id(monkeypatch) -> int:
-    """A DDS domain id unique to this test, exported as ROS_DOMAIN_ID while it runs."""
+def domain_id(monkeypatch):
+    """A DDS domain id unique to this test (on this machine), exported as ROS_DOMAIN_ID while it runs."""
     value = next_domain_id()
     monkeypatch.setenv(dds_config.ENV_DOMAIN, str(value))
-    return value
+    yield value
+    release_domain_id(value)
 
 
 @pytest.fixture(scope="module")
-def module_domain_id() -> int:
+def module_domain_id():
     """A domain id for a module's shared graph runs (passed explicitly; the environment is not changed)."""
-    return next_domain_id()
+    value = next_domain_id()
+    yield value
+    release_domain_id(value)
 
 
 class TestGraph:
@@ -186,9 +229,10 @@ class Probe:
 
     # ----- publish -------------------------------------------------------------------------------
     def publish(self, topic: str, msg, type: str | None = None, qos=None, subscribers: int = 1,
-                timeout: float = 10.0) -> None:
+                timeout: float = 30.0) -> None:
         """Publish ``msg`` (a message, or a dict in ``fgraph topic pub``'s YAML shape with ``type``)
-        once ``subscribers`` readers have matched (AssertionError after ``timeout`` s)."""
+        once ``subscribers`` readers have matched (AssertionError after ``timeout`` s: a node started
+        just before may still be importing its law on a loaded machine)."""
         from . import qos as qos_mod
         from .convert import from_dict
         topic = _resolve(topic)
