@@ -20,17 +20,17 @@ def test_one_long_step_does_not_leave_the_plant_a_period_behind(domain_id):
     node = SimPlantNode(["--ros-args", "-p", "mode:=realtime", "-p", f"control_period:={T}",
                          "-p", "answer_wait:=0.0", "-p", "robot:=rig_free"])
     try:
-        advance, hiccup = node._advance, {"at": 20}
+        step, hiccup, st = node.plant.step_control_period, {"at": 20}, node.stepping
 
-        def slow_advance(u):                      # every period costs 0.7 T, period 20 another 1.5 T
-            time.sleep(0.7 * T + (1.5 * T if node.k == hiccup["at"] else 0.0))
-            advance(u)
-        node._advance = slow_advance
-        node.spin(until=lambda: node.k >= hiccup["at"] - 1, timeout=10)
+        def slow_step(u, period):                 # every period costs 0.7 T, period 20 another 1.5 T
+            time.sleep(0.7 * T + (1.5 * T if st.k == hiccup["at"] else 0.0))
+            return step(u, period)
+        node.plant.step_control_period = slow_step
+        node.spin(until=lambda: st.k >= hiccup["at"] - 1, timeout=10)
         before = node.diagnostics.counters["overruns"]
-        node.spin(until=lambda: node.k >= hiccup["at"] + 60, timeout=10)
+        node.spin(until=lambda: st.k >= hiccup["at"] + 60, timeout=10)
         late_periods = node.diagnostics.counters["overruns"] - before
-        behind = (time.monotonic() - node._anchor) / T - node.k
+        behind = (time.monotonic() - st.anchor) / T - st.k
     finally:
         node.destroy()
     assert late_periods <= 6, late_periods        # the hiccup's own; a cascade: about one per period
