@@ -1,15 +1,11 @@
 """dynamics_coefficients node: the low-rate level of Khatib's two-level architecture (1987 sec. IV).
 
-Consumes  joint_states            sensor_msgs/JointState  q [rad], qd [rad/s] (by joint name)
-Produces  dynamics/coefficients   force_graph_msgs/DynamicsCoefficients  J, A, Lambda (eq. 18 / 51),
-                                  Jbar (eq. 52), B~, C~ (eqs. 36-40), g, s(q) and the singular subspace
-                                  (sec. VIII), compute time; /diagnostics
-The loop is a force_graph.control_loop.ControlLoop at ``rate``: realtime, a timer computes from the
-latest joint state; lockstep, one message per crossing of the ``1/rate`` grid by the joint_states stamps (the first
-sample and every sample t_k with floor(t_k rate) > floor(t_{k-1} rate)), stamped t_k -- the servo
-applies the same rule to know which coefficients to wait for.  Bad joint states (NaN, wrong length,
-unknown names) are counted (rejected_*) and never used; near a singularity (s(q) <= s0) the message
-says so, Lambda acts in the well-conditioned subspace, and /diagnostics counts it (WARN).
+In: joint_states (q [rad], qd [rad/s] by joint name).  Out: dynamics/coefficients -- J, A, Lambda
+(eq. 18 / 51), Jbar (eq. 52), B~, C~ (eqs. 36-40), g, s(q) and the singular subspace (sec. VIII),
+compute time.  A ControlLoop at ``rate``: realtime, a timer on the latest joint state; lockstep, the
+samples crossing the 1/rate grid, stamped t_k (the servo applies the same rule to know which
+coefficients to wait for).  Refused joint states are counted (rejected_*); near a singularity
+(s(q) <= s0) Lambda acts in the well-conditioned subspace and /diagnostics says so (WARN).
 """
 from __future__ import annotations
 
@@ -20,11 +16,11 @@ import numpy as np
 
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.control_loop import ControlLoop
+from force_graph.joints import JointOrder
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, load_schema
 from force_graph.startup import announce
 from opspace_controller.coeff_msg import fill_msg, make_dynamics
-from opspace_controller.inputs import by_name
 
 SCHEMA = load_schema(Path(__file__).with_name("dynamics_parameters.yaml"), checks=[
     Check("task_axes", lambda v: None if v.task_axes and len(set(v.task_axes)) == len(v.task_axes) and
@@ -40,26 +36,21 @@ class DynamicsCoefficientsNode(Node):
         self.loop = ControlLoop(self, p.mode, self._compute, trigger="timer", rate=p.rate, repeat=True,
                                 compute_times=True)
         self.law = make_dynamics(p.robot, p.control_frame, p.task_axes, p.singularity_threshold, p.tool, p.armature)
-        self.names = self.law.joint_names
-        self._index = {x: i for i, x in enumerate(self.names)}
-        self._done, self._singular = 0, False
+        self.names, self.order = self.law.joint_names, JointOrder(self.law.joint_names)
+        self._singular = False
         self.pub = self.create_publisher("force_graph_msgs/msg/DynamicsCoefficients", "dynamics/coefficients")
-        # realtime: the newest joint state is taken at each update (no wake-up and decode per 500 Hz
-        # state); lockstep: every state, an update at each grid point
-        self.loop.input("sensor_msgs/msg/JointState", "joint_states", self._on_states, latest=True)
-        for key in ("rejected_nonfinite", "rejected_length", "rejected_names", "singular_updates", "failed_updates"):
-            self.diagnostics.count(key, 0)
+        self.loop.input("sensor_msgs/msg/JointState", "joint_states", self._on_states, latest=True)  # no 500 Hz wake
+        self.diagnostics.counters.update(dict.fromkeys(("rejected_nonfinite", "rejected_length", "rejected_names",
+                                                        "singular_updates", "failed_updates"), 0))
         self.create_timer(p.diagnostics_period, self._report)
         self.diagnostics.start(p.diagnostics_period)
         self.loop.start()
         announce(self, f"mode {p.mode}, {p.rate:g} Hz, {p.robot}, control frame {p.control_frame}", "joint states")
 
     def _on_states(self, msg) -> None:
-        bad, q = by_name(msg.name, msg.position, self._index, len(self.names))
-        if bad is None and len(msg.velocity):
-            bad, qd = by_name(msg.name, msg.velocity, self._index, len(self.names))
-        else:
-            qd = np.zeros(len(self.names))
+        bad, q = self.order.check(msg.name, msg.position)
+        if bad is None:
+            bad, qd = self.order.check(msg.name, msg.velocity) if len(msg.velocity) else (None, np.zeros(len(q)))
         if bad:
             self.diagnostics.count(f"rejected_{bad}")
             self.get_logger().warn(f"refused joint state ({bad})", throttle_s=1.0)
@@ -84,7 +75,6 @@ class DynamicsCoefficientsNode(Node):
         self.pub.publish(msg)
         self.loop.compute_time(dt)
         self.loop.latency(src)
-        self._done += 1
         if c.singular:
             self.diagnostics.count("singular_updates")
             if not self._singular:
@@ -94,9 +84,9 @@ class DynamicsCoefficientsNode(Node):
         self.diagnostics.set("singularity_measure", f"{c.s:.4g}")
 
     def _report(self) -> None:
-        d = self.diagnostics
-        self.loop.report(self._done)
-        d.set("published", self._done)
+        d, done = self.diagnostics, self.pub.published
+        self.loop.report(done)
+        d.set("published", done)
         bad = sum(d.counters[f"rejected_{k}"] for k in ("nonfinite", "length", "names"))
         d.status(1 if (self._singular or bad) else 0,
                  ("singular neighbourhood" if self._singular else "ok") + f", {bad} refused joint states")

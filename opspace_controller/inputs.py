@@ -1,4 +1,5 @@
-"""Input checks shared by the two nodes (pure): joint vectors by name, wrenches and poses by frame.
+"""Input checks of opspace_controller (pure): wrenches and poses by frame (joint vectors by name:
+force_graph.joints.JointOrder).
 
 Each function returns ``(reason, value)``: reason is None when the input is usable, else the short
 key counted in /diagnostics as ``rejected_<reason>`` (nonfinite, length, names, frame, quaternion).
@@ -9,23 +10,6 @@ import numpy as np
 
 FRAMES = ("base_link", "tool0", "ft_sensor")
 """Frames a wrench / force command may be given in ('' is read as base_link)."""
-
-
-def by_name(names, values, index: dict, n: int):
-    """``values`` reordered into our joint order (``index``: name -> position)."""
-    v = np.asarray(values, dtype=float).reshape(-1)
-    if v.size != n or (names and len(names) != n):
-        return "length", None
-    if not np.all(np.isfinite(v)):
-        return "nonfinite", None
-    if names:
-        idx = [index.get(x, -1) for x in names]
-        if -1 in idx or len(set(idx)) != n:
-            return "names", None
-        out = np.empty(n)
-        out[idx] = v
-        v = out
-    return None, v
 
 
 def wrench_vector(w) -> np.ndarray:

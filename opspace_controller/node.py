@@ -37,8 +37,8 @@ class OpspaceControllerNode(Node):
         index = {x: i for i, x in enumerate(self.names)}
         self.servo, self.refuse = OpspaceServo(dyn, servo_config(p, self.n), gains(p)), Refusals(
             self.diagnostics, self.get_logger().warn)
-        self.states = StateInput(index, VelocityEstimator(p.velocity_samples), int(round(1e9 / p.coefficients_rate)),
-                                 self.refuse)
+        self.states = StateInput(self.names, VelocityEstimator(p.velocity_samples),
+                                 int(round(1e9 / p.coefficients_rate)), self.refuse)
         self.inputs = ServoInputs(self.loop.lockstep, int(round(p.lockstep_wrench_delay * 1e9)),
                                   int(round(p.lockstep_wrench_from * 1e9)), (self.n, dyn.m, index), self.refuse,
                                   self.loop.arrived)

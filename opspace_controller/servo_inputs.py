@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from force_graph.clock import stamp_to_ns
+from force_graph.joints import JointOrder
 from opspace_controller.coeff_msg import from_msg
-from opspace_controller.inputs import by_name, wrench_vector
+from opspace_controller.inputs import wrench_vector
 from force_graph.lockstep import Grid
 from opspace_controller.lockstep import WrenchBuffer
 
@@ -18,12 +19,12 @@ class StateInput:
     """joint_states -> (t_k [ns], (q [rad], qd [rad/s] by Volpe & Khosla eq. (27), the coefficient grid
     point of t_k [ns], DDS source time [ns] or None)), or None when refused (counted)."""
 
-    def __init__(self, index: dict, vel, coefficient_period_ns: int, refuse):
-        self.index, self.n, self.vel, self.refuse = index, len(index), vel, refuse
+    def __init__(self, names, vel, coefficient_period_ns: int, refuse):
+        self.order, self.vel, self.refuse = JointOrder(names), vel, refuse
         self.cgrid = Grid(coefficient_period_ns)
 
     def take(self, msg):
-        bad, q = by_name(msg.name, msg.position, self.index, self.n)
+        bad, q = self.order.check(msg.name, msg.position)
         if bad:
             return self.refuse(bad, "joint state")
         s = stamp_to_ns(msg.header.stamp)

@@ -2,19 +2,9 @@
 import numpy as np
 import pinocchio as pin
 
-from opspace_controller.inputs import by_name, pose_from_msg, wrench_to_base
+from opspace_controller.inputs import pose_from_msg, wrench_to_base
 from force_graph.lockstep import Grid
 from opspace_controller.lockstep import WrenchBuffer
-
-
-def test_by_name_reorders_and_refuses():
-    idx = {"a": 0, "b": 1, "c": 2}
-    assert by_name(["c", "a", "b"], [3.0, 1.0, 2.0], idx, 3)[1].tolist() == [1.0, 2.0, 3.0]
-    assert by_name([], [1.0, 2.0, 3.0], idx, 3)[1].tolist() == [1.0, 2.0, 3.0]
-    assert by_name(["a", "a", "b"], [1, 2, 3], idx, 3)[0] == "names"
-    assert by_name(["a", "b", "x"], [1, 2, 3], idx, 3)[0] == "names"
-    assert by_name(["a", "b"], [1, 2], idx, 3)[0] == "length"
-    assert by_name(["a", "b", "c"], [1, np.inf, 3], idx, 3)[0] == "nonfinite"
 
 
 def test_wrench_frames_to_base_about_the_tip():
