@@ -8,7 +8,10 @@ is first created in the process).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
+import tempfile
 from importlib import resources
 from pathlib import Path
 
@@ -63,3 +66,46 @@ def check_domain_id(value: int) -> int:
     if not 0 <= int(value) <= MAX_DOMAIN_ID:
         raise ValueError(f"domain id {value} outside 0..{MAX_DOMAIN_ID}")
     return int(value)
+
+
+_held: dict[int, int] = {}          # reserved domain -> its lock file's descriptor
+
+
+def reserve_domain(domain: int) -> bool:
+    """Hold domain ``domain`` for this process: an exclusive lock on a file of the machine's temporary
+    folder, so that concurrent runs (tests, demos, benches of two checkouts or users) never share a
+    domain.  False when another process holds it.  Released by ``release_domain`` or the exit."""
+    if domain in _held:
+        return False
+    path = os.path.join(tempfile.gettempdir(), f"force_graph-domain-{domain}.lock")
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:                      # another user's lock file we may not open: theirs
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    with contextlib.suppress(OSError):
+        os.fchmod(fd, 0o666)             # a later run of another user may take it once we are done
+    _held[domain] = fd
+    return True
+
+
+def release_domain(domain: int) -> None:
+    fd = _held.pop(domain, None)
+    if fd is not None:
+        os.close(fd)
+
+
+def free_domain_id(first: int, count: int) -> int:
+    """``ROS_DOMAIN_ID`` when set, else a domain of first..first+count-1 no other process on this machine
+    holds, from a pid-dependent start, reserved until the process exits."""
+    if os.environ.get(ENV_DOMAIN, "").strip():
+        return default_domain_id()
+    for j in range(count):
+        domain = first + (os.getpid() + j) % count
+        if reserve_domain(domain):
+            return domain
+    raise RuntimeError(f"every domain of {first}..{first + count - 1} is in use on this machine")

@@ -19,11 +19,8 @@ take no fixture run on a domain of their own (201 + worker) instead of 0.
 """
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import itertools
 import os
-import tempfile
 import time
 from typing import Any, Callable
 
@@ -36,7 +33,6 @@ DOMAIN_IDS = 200
 MAX_DOMAIN_ID = 232
 """The largest DDS domain id of the default port mapping."""
 _ids = None
-_held: dict[int, int] = {}          # reserved domain -> its lock file's descriptor
 LOG_LINES_ON_FAILURE = 30
 
 
@@ -49,29 +45,12 @@ def xdist_worker() -> tuple[int, int]:
 
 
 def _reserve(domain: int) -> bool:
-    """Hold domain ``domain`` for this process: an exclusive lock on a file of the machine's temporary
-    folder, so that concurrent test runs (two checkouts, two users, CI jobs) never share a domain."""
-    path = os.path.join(tempfile.gettempdir(), f"force_graph-test-domain-{domain}.lock")
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
-    except OSError:                      # another user's lock file we may not open: theirs
-        return False
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        os.close(fd)
-        return False
-    with contextlib.suppress(OSError):
-        os.fchmod(fd, 0o666)             # a later run of another user may take it once we are done
-    _held[domain] = fd
-    return True
+    return dds_config.reserve_domain(domain)
 
 
 def release_domain_id(domain: int) -> None:
     """Give a reserved domain back (the process's exit does it too)."""
-    fd = _held.pop(domain, None)
-    if fd is not None:
-        os.close(fd)
+    dds_config.release_domain(domain)
 
 
 def next_domain_id() -> int:
@@ -85,10 +64,9 @@ def next_domain_id() -> int:
         _ids = itertools.count(os.getpid() % share)
     for _ in range(share):
         domain = 1 + index + count * (next(_ids) % share)
-        if domain not in _held and _reserve(domain):
+        if _reserve(domain):
             return domain
-    raise RuntimeError(f"no free test domain among {share} ids: {len(_held)} held here, the rest by other "
-                       "test runs on this machine")
+    raise RuntimeError(f"no free test domain among {share} ids: held here or by other test runs on this machine")
 
 
 def pytest_configure(config) -> None:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import signal
 import time
@@ -28,6 +27,7 @@ import numpy as np
 
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.graph_run import PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
+from force_graph import dds_config
 from force_graph import progress, qos
 from force_graph.bag import bag_info
 from force_graph.clock import ns_to_stamp, stamp_to_ns
@@ -91,7 +91,7 @@ def _replace_old_bag(bag) -> None:
 
 def run(out, short: bool = False, domain_id: int | None = None, timeout: float = 240.0) -> dict:
     """Start the graph, play the user's script, record; returns the records by plant time."""
-    domain = domain_id if domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", 60 + os.getpid() % 40))
+    domain = domain_id if domain_id is not None else dds_config.free_domain_id(60, 40)
     steps, phases, duration = script(short)
     n_ns = int(round(duration * 1e9))
     st, ct = {}, {}

@@ -16,13 +16,13 @@ period, so the controller runs at 250 Hz (the closest) and the coefficients at 1
 """
 from __future__ import annotations
 
-import os
 import signal
 import time
 
 import numpy as np
 
 from experiments.khatib1987.graph_run import PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
+from force_graph import dds_config
 from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import Graph
@@ -45,7 +45,7 @@ def run(strategy: int, profile, duration: float, approach_speed: float, gains: d
     ``comparison.tracking_metrics`` (t, f_true, f_cmd, f_meas [N, positive = pushing], first_contact_t,
     contact_losses, diverged, phase) plus 'info'.  profile(tc) -> commanded push [N] (tc None: before
     contact); gains: task_spec_msg keywords (kf_p, kf_i, kv_f, ...); controller: node parameters."""
-    domain = domain_id if domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", 60 + os.getpid() % 40))
+    domain = domain_id if domain_id is not None else dds_config.free_domain_id(60, 40)
     period_ns = int(round(1e9 / PLANT_HZ))
     st, ct, lines = {}, {}, []
     t0 = time.monotonic()
