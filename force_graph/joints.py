@@ -64,6 +64,20 @@ class JointOrder:
         perm[idx] = np.arange(self.n)
         return perm
 
+    def select(self, names: Sequence[str], values) -> tuple[str | None, np.ndarray | None]:
+        """(None, our joints' values) picked by name from a message that may carry more joints (a
+        gripper's, another arm's), or (reason, None): a joint of ours missing ("names"), no names and
+        not exactly our joints ("length"), a non-finite value of ours ("nonfinite").  Not counted."""
+        if not len(names):
+            return self.check(names, values)
+        if len(names) != len(values):
+            return "length", None
+        where = {n: i for i, n in enumerate(names)}
+        if len(where) != len(names) or any(n not in where for n in self.names):
+            return "names", None
+        v = np.asarray([values[where[n]] for n in self.names], dtype=float)
+        return (None, v) if np.isfinite(v).all() else ("nonfinite", None)
+
     def take(self, names: Sequence[str], values, limit: float | None = None, clip=None) -> np.ndarray | None:
         """Values in our order, or None with the refusal counted; ``clip`` (per joint or scalar):
         saturate |value| there, counted as ``saturated_commands``."""

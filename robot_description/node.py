@@ -15,14 +15,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from force_graph import msgs, qos
-from force_graph.clock import ns_to_stamp
+from force_graph import qos
 from force_graph.node import Node, main_wrapper
 from force_graph.params import Check, load_schema
 from force_graph.startup import announce
 from robot_models import ToolParams
 
-from robot_description.tf import TfTree
+from robot_description.tf import TfTree, tf_message
 from robot_description.urdf import Surface, describe, to_urdf
 
 #: tf2_ros static broadcaster QoS: reliable, transient local, depth 1.
@@ -56,7 +55,7 @@ class RobotStatePublisher(Node):
             self.diagnostics.count(key, 0)
         self._last_ns = None
         self.pub_desc.publish(self.pub_desc.msg_type(data=self.urdf))
-        self.pub_static.publish(self._tf_msg(self.tree.static_transforms(), self.now_ns()))
+        self.pub_static.publish(tf_message(self.pub_tf.msg_type(), self.tree.static_transforms(), self.now_ns()))
         announce(self, f"URDF of {len(self.desc.joints)} joints on robot_description, /tf at most "
                  f"{p.publish_frequency:g} Hz", "joint states")
 
@@ -65,19 +64,6 @@ class RobotStatePublisher(Node):
             if prm.name == "publish_frequency":
                 self.min_period_ns = int(1e9 / prm.value)
         return None
-
-    def _tf_msg(self, transforms, stamp_ns: int):
-        msg = self.pub_tf.msg_type()
-        ts_cls = msgs.get("geometry_msgs/msg/TransformStamped")
-        for parent, child, xyz, quat in transforms:
-            t = ts_cls()
-            ns_to_stamp(stamp_ns, t.header.stamp)
-            t.header.frame_id, t.child_frame_id = parent, child
-            t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = map(float, xyz)
-            (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
-             t.transform.rotation.w) = map(float, quat)
-            msg.transforms.append(t)
-        return msg
 
     def on_joint_states(self, msg) -> None:
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -93,7 +79,7 @@ class RobotStatePublisher(Node):
             self.get_logger().warn(f"dropped /joint_states: {text}", throttle_s=1.0)
             return
         self._last_ns = stamp
-        self.pub_tf.publish(self._tf_msg(transforms, stamp))
+        self.pub_tf.publish(tf_message(self.pub_tf.msg_type(), transforms, stamp))
 
 
 def main(argv=None) -> int:

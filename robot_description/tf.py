@@ -12,6 +12,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from force_graph import msgs
+from force_graph.clock import ns_to_stamp
 from robot_description.urdf import Description
 
 Transform = tuple[str, str, np.ndarray, np.ndarray]
@@ -70,3 +72,18 @@ class TfTree:
             x = local * x
             frame = j.parent
         return x
+
+
+def tf_message(msg, transforms, stamp_ns: int):
+    """Fill a tf2_msgs/TFMessage ``msg`` with ``transforms`` [(parent, child, xyz [m], quaternion
+    (x, y, z, w))], each stamped ``stamp_ns`` [ns]."""
+    ts_cls = msgs.get("geometry_msgs/msg/TransformStamped")
+    for parent, child, xyz, quat in transforms:
+        t = ts_cls()
+        ns_to_stamp(stamp_ns, t.header.stamp)
+        t.header.frame_id, t.child_frame_id = parent, child
+        t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = map(float, xyz)
+        (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+         t.transform.rotation.w) = map(float, quat)
+        msg.transforms.append(t)
+    return msg

@@ -51,3 +51,15 @@ def test_the_permutation_follows_a_change_of_names():
     assert order.check(["b", "c", "a"], [2.0, 3.0, 1.0])[1].tolist() == [1.0, 2.0, 3.0]   # changed
     assert order.check(["a", "b", "c"], np.array([1.0, 2.0, 3.0]))[1].tolist() == [1.0, 2.0, 3.0]
     assert order.check(["a", "b", "b"], [1.0, 2.0, 3.0])[0] == "names"
+
+
+def test_select_picks_our_joints_out_of_a_larger_message():
+    order = JointOrder(["a", "b", "c"])
+    assert order.select(["x", "c", "a", "b"], [9.0, 3.0, 1.0, 2.0])[1].tolist() == [1.0, 2.0, 3.0]
+    assert order.select([], [1.0, 2.0, 3.0])[1].tolist() == [1.0, 2.0, 3.0]         # no names: our order
+    assert order.select(["a", "b"], [1.0, 2.0]) == ("names", None)                   # c missing
+    assert order.select(["a", "a", "b", "c"], [1.0, 1.0, 2.0, 3.0]) == ("names", None)
+    assert order.select(["a", "b", "c"], [1.0, 2.0]) == ("length", None)
+    assert order.select([], [1.0, 2.0]) == ("length", None)
+    assert order.select(["x", "a", "b", "c"], [np.nan, 1.0, 2.0, 3.0])[1].tolist() == [1.0, 2.0, 3.0]  # not ours
+    assert order.select(["a", "b", "c"], [1.0, np.inf, 3.0]) == ("nonfinite", None)
