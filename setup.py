@@ -30,7 +30,7 @@ TOOLS = {
 
 VERBS = {
     "up": "force_graph_bringup.up:main",
-    "impedance-limits": "experiments.lawrence1988.impedance_limits:main",
+    "impedance-limits": "impedance_limits.cli:main",
 }
 
 BRINGUP = {

@@ -3,7 +3,7 @@ impedance identified from sim_plant, and where the describing function is known 
 import numpy as np
 import pytest
 
-from experiments.lawrence1988 import impedance_limits as cli
+from impedance_limits import cli
 from experiments.lawrence1988.sim import (
     CartesianSetup,
     JointSetup,
