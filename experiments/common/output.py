@@ -21,3 +21,11 @@ def out_dir(path: Path) -> Path:
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def out_only(argv, doc: str, paper: str, figure: str = "") -> Path:
+    """A producer whose only option is ``--out``: parse ``argv`` (help from ``doc``'s first paragraph)
+    and return the created output folder."""
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    add_out_argument(ap, paper, figure)
+    return out_dir(ap.parse_args(argv).out)

@@ -6,18 +6,15 @@
 """
 from __future__ import annotations
 
-import argparse
 import json
 
 from force_graph import progress
-from experiments.common.output import add_out_argument, out_dir
+from experiments.common.output import out_only
 from torque_servo.design import format_eq22_table, reproduce_eq22
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    add_out_argument(ap, "pfeffer1989", "eq22")
-    out = out_dir(ap.parse_args(argv).out)
+    out = out_only(argv, __doc__, "pfeffer1989", "eq22")
     matches = reproduce_eq22()
     print(format_eq22_table(matches))
     rows = [{"case": r.case, "label": r.label, "paper": r.paper, "ours": r.ours, "rel_residual": r.rel_residual}

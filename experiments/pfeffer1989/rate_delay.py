@@ -7,14 +7,13 @@ not accounted for in the design: Fig 9 / Fig 10 metrics and loop margins on the 
 """
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import replace
 
 
 from force_graph import progress
 from experiments.common.metrics import format_table, json_safe
-from experiments.common.output import add_out_argument, out_dir
+from experiments.common.output import out_only
 from experiments.pfeffer1989.rig import (fig9_metrics, fig10)
 from torque_servo.actuator_model import ActuatorParams
 from torque_servo.compensator import CompensatorCoeffs
@@ -61,9 +60,7 @@ def text(res: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    add_out_argument(ap, "pfeffer1989", "rate_delay")
-    out = out_dir(ap.parse_args(argv).out)
+    out = out_only(argv, __doc__, "pfeffer1989", "rate_delay")
     res = run_rate_delay()
     print(text(res))
     (out / "rate_delay.json").write_text(json.dumps(json_safe(res), indent=2))
