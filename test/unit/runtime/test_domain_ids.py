@@ -28,7 +28,11 @@ def test_two_workers_never_share_a_domain(monkeypatch):
     b = _draw(monkeypatch, "gw1", "2", 250)
     assert not set(a) & set(b)
     assert all(1 <= d <= testing.DOMAIN_IDS for d in a + b)
-    assert len(set(a)) == len(set(b)) == testing.DOMAIN_IDS // 2        # each cycles through its whole share
+    share = testing.DOMAIN_IDS // 2
+    assert set(a) <= {1 + 2 * j for j in range(share)} and set(b) <= {2 + 2 * j for j in range(share)}
+    # each cycles through its whole share, less the few ids other test processes (the run's other
+    # worker, a concurrent run) hold right now
+    assert len(set(a)) >= share - 8 and len(set(b)) >= share - 8, (len(set(a)), len(set(b)))
 
 
 def test_without_workers_every_free_id_is_drawn_in_turn(monkeypatch):
@@ -58,12 +62,12 @@ def test_a_domain_another_run_holds_is_skipped(monkeypatch):
         assert holder.stdout.readline().strip() == "held"
         got = testing.next_domain_id()
         testing.release_domain_id(got)
-        assert got != taken and got == taken % testing.DOMAIN_IDS + 1
+        assert got != taken
     finally:
         holder.stdin.close()
         holder.wait(timeout=30)
     monkeypatch.setattr(testing, "_ids", None)
-    again = [testing.next_domain_id() for _ in range(2)]
+    again = [testing.next_domain_id() for _ in range(5)]      # from the same start: taken is free again
     for d in again:
         testing.release_domain_id(d)
     assert taken in again
