@@ -5,25 +5,11 @@
     node.create_timer(0.01, lambda: pub.publish(pub.msg_type()))
     node.spin()
 
-Execution model (``executor``; unnamed: ``$FG_EXECUTOR``, else ``"listener"``):
-
-- ``"waitset"`` (as rclpy's executor with rcl_wait): ``spin``/``spin_once`` block in one DDS
-  wait-set holding every subscription's read condition and a guard condition (shutdown,
-  queued work, ``/clock``), with the next wall-clock timer deadline as the timeout; the
-  spinning thread itself takes, decodes and dispatches the samples, so a sample costs one
-  wake-up and no thread hop.  Samples wait in the reader's history until taken: a KEEP_LAST
-  reader that is not spun loses the oldest, as in ROS 2.
-- ``"listener"``: Cyclone's listener thread takes each sample, deserialises it and queues
-  the callback; the spinning thread runs the queue (two wake-ups per sample).
-- ``"paced"``: the wait-set executor, but its blocking wait is for the next timer (and queued
-  work) only: the samples that arrived meanwhile are taken, in order, just before a due timer
-  runs.  For a node whose work is a periodic loop on the latest inputs (every realtime node
-  here): one wake-up per period instead of one per sample.  A node without timers waits for
-  samples as with ``"waitset"``.
-
-Either way due timers and callbacks run one at a time on the spinning thread, so a node's
-callbacks never run concurrently.  A subscription created with ``inline=True`` runs its
-callback on the listener thread instead (lowest latency; the node then asked for concurrency).
+Execution model (``executor``; unnamed: ``$FG_EXECUTOR``, else ``"listener"``): ``"listener"``,
+``"waitset"`` or ``"paced"`` (``force_graph.executors``).  Due timers and callbacks run one at a time
+on the spinning thread, so a node's callbacks never run concurrently.  A subscription created with
+``inline=True`` runs its callback on the listener thread instead (lowest latency; the node then
+asked for concurrency).  Endpoints: ``force_graph.endpoints``; ``main_wrapper``: ``force_graph.entry``.
 
 Services (``create_service``) are handled through the same executor; clients
 (``create_client``) get their replies on the listener thread, so ``call`` never needs the
@@ -34,16 +20,14 @@ calling node to spin. Every node serves ROS 2's parameter services (``~/get_para
 from __future__ import annotations
 
 import collections
-import ctypes
 import os
 import signal
-import sys
 import threading
 import time
 import traceback
 from typing import Any, Callable
 
-from . import cdr, dds_config, msgs, names, param_services, parent, pipes, qos as qos_mod, ros_args, scheduling
+from . import dds_config, executors, msgs, names, param_services, qos as qos_mod, ros_args, scheduling
 from . import services as services_mod
 from .clock import Clock, SimClock, Timer, stamp_to_ns
 from .diagnostics import Diagnostics
@@ -52,258 +36,32 @@ from .params import ParameterError, Parameters, ParameterSchema
 
 dds_config.ensure_config()
 
-from cyclonedds._clayer import ddspy_take, ddspy_write  # noqa: E402  (after the config is applied)
-from cyclonedds.core import InstanceState, Listener, Policy, Qos, SampleState, ViewState  # noqa: E402
+from cyclonedds.core import Policy, Qos  # noqa: E402  (after the config is applied)
 from cyclonedds.domain import DomainParticipant  # noqa: E402
-from cyclonedds.internal import load_cyclonedds  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
-from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 
-_ANY = SampleState.Any | ViewState.Any | InstanceState.Any
-EXECUTORS = ("waitset", "listener", "paced")
-WAITSET_EXECUTORS = ("waitset", "paced")
-ENV_EXECUTOR = "FG_EXECUTOR"
-TAKE_BATCH = 64          # samples taken per reader per wake-up (timers are checked between batches)
-_DDS_INFINITY = 2**63 - 1
+from .endpoints import TAKE_BATCH, Publisher, Subscription  # noqa: E402
+from .entry import main_wrapper  # noqa: E402
+from .executors import ENV_EXECUTOR, EXECUTORS, WAITSET_EXECUTORS  # noqa: E402
 
-
-class _DdsC:
-    """The C calls of the wait-set executor, on a CDLL handle of our own (the argtypes set
-    here never touch the function objects cyclonedds-python configured on its handle)."""
-
-    def __init__(self):
-        lib = ctypes.CDLL(load_cyclonedds()._name)
-        ent, ret = ctypes.c_int32, ctypes.c_int32
-
-        def fn(name, restype, *argtypes):
-            f = getattr(lib, name)
-            f.restype, f.argtypes = restype, list(argtypes)
-            return f
-        self.create_waitset = fn("dds_create_waitset", ent, ent)
-        self.create_guardcondition = fn("dds_create_guardcondition", ent, ent)
-        self.create_readcondition = fn("dds_create_readcondition", ent, ent, ctypes.c_uint32)
-        self.waitset_attach = fn("dds_waitset_attach", ret, ent, ent, ctypes.c_ssize_t)
-        self.waitset_wait = fn("dds_waitset_wait", ret, ent, ctypes.POINTER(ctypes.c_ssize_t), ctypes.c_size_t,
-                               ctypes.c_int64)
-        self.set_guardcondition = fn("dds_set_guardcondition", ret, ent, ctypes.c_bool)
-        self.take_guardcondition = fn("dds_take_guardcondition", ret, ent, ctypes.POINTER(ctypes.c_bool))
-
-
-_dds_c: _DdsC | None = None
-
-
-def _c() -> _DdsC:
-    global _dds_c
-    if _dds_c is None:
-        _dds_c = _DdsC()
-    return _dds_c
+__all__ = ["BUILTIN_PARAMETERS", "DISCOVERY_TOPIC", "ENV_EXECUTOR", "EXECUTORS", "TAKE_BATCH", "WAITSET_EXECUTORS",
+           "Node", "Publisher", "Subscription", "default_executor", "delete_participant", "main_wrapper"]
 
 
 # The executor a Node gets when none is named: "listener", which goes on taking samples while the
 # node does other work between spins (with "waitset" a KEEP_LAST reader not spun for a while keeps
-# only the newest ``depth`` samples, as in ROS 2); see main_wrapper for the measurement.
+# only the newest ``depth`` samples, as in ROS 2); see force_graph.entry.main_wrapper for the measurement.
 _process_default = "listener"
 
 
 def default_executor() -> str:
     """``$FG_EXECUTOR`` if set (``waitset`` or ``listener``), else ``listener``."""
     return os.environ.get(ENV_EXECUTOR, "") or _process_default
-_PR_SET_TIMERSLACK = 29
 
 
-def _reduce_timer_slack(slack_ns: int = 1000) -> None:
-    """Linux coalesces a sleeping thread's wake-ups within its timer slack (default 50 us);
-    1 us halves the median timer jitter of a 1 kHz loop (bench/dds_latency.py reports it)."""
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-            ctypes.CDLL(None).prctl(_PR_SET_TIMERSLACK, slack_ns, 0, 0, 0)
-        except (OSError, AttributeError):
-            pass
-
-
-_reduce_timer_slack()
 BUILTIN_PARAMETERS = ("use_sim_time", "realtime_priority")
 DISCOVERY_TOPIC = "ros_discovery_info"
-
-
-def _msg_class(msg_type) -> type:
-    return msgs.get(msg_type) if isinstance(msg_type, str) else msg_type
-
-
-class Publisher:
-    """A DDS writer on a ROS topic. ``publish(msg)`` or ``publish_raw(cdr_bytes)``."""
-
-    def __init__(self, node: "Node", msg_type, topic: str, profile: qos_mod.QosProfile):
-        self.node = node
-        self.msg_type = _msg_class(msg_type)
-        self.ros_type = msgs.ros_type_of(self.msg_type)
-        self.topic_name = node.resolve_topic(topic)
-        self.qos = profile
-        self._topic = node._dds_topic(self.msg_type, self.topic_name)
-        self.writer = DataWriter(node._writers_parent, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)))
-        self.published = 0
-
-    def publish(self, msg) -> None:
-        if not isinstance(msg, self.msg_type):
-            raise TypeError(f"{self.topic_name} carries {self.ros_type}, not {type(msg).__name__}")
-        self.publish_raw(cdr.serialize(msg))  # generated codec: ~10x faster than cyclonedds' own
-
-    def publish_raw(self, cdr: bytes, timestamp_ns: int | None = None) -> None:
-        """Write already-serialised CDR (with its 4-byte encapsulation header), e.g. from a bag."""
-        if len(cdr) % 4:
-            cdr = cdr + b"\0" * (4 - len(cdr) % 4)
-        ret = ddspy_write(self.writer._ref, cdr)
-        if ret < 0:
-            raise RuntimeError(f"write on {self.topic_name} failed ({ret})")
-        self.published += 1
-
-    @property
-    def matched_count(self) -> int:
-        return len(self.writer.get_matched_subscriptions())
-
-
-class Subscription:
-    """A DDS reader on a ROS topic; the callback gets the message (or ``(bytes, info)`` if raw)."""
-
-    def __init__(self, node: "Node", msg_type, topic: str, callback: Callable | None, profile: qos_mod.QosProfile,
-                 raw: bool = False, inline: bool = False, on_deadline_missed: Callable[[int], None] | None = None,
-                 polled: bool = False):
-        self.node = node
-        self.msg_type = _msg_class(msg_type)
-        self.ros_type = msgs.ros_type_of(self.msg_type)
-        self.topic_name = node.resolve_topic(topic)
-        self.callback = callback
-        self.qos = profile
-        self.raw = raw
-        self.inline = inline
-        self.polled = polled  # no callback: the owner calls take_latest() when it wants a value
-        self._on_poll: Callable | None = None      # create_input(polled=True): poll() hands samples to it
-        self._poll_all = False
-        self.received = 0
-        self.malformed = 0
-        self.deadline_missed = 0
-        self.on_deadline_missed = on_deadline_missed
-        self._topic = node._dds_topic(self.msg_type, self.topic_name)
-        self.waitset = node.executor in WAITSET_EXECUTORS and not inline and not polled  # taken by the spinning thread
-        # Until the node first spins, the listener takes and queues samples (nothing is lost to a
-        # KEEP_LAST history during start-up); then the wait-set takes over (Node._start_waitset).
-        live = (self.waitset and node._waitset_live) or polled
-        self._listener = Listener(on_requested_deadline_missed=self._on_deadline) if live else \
-            Listener(on_data_available=self._on_data, on_requested_deadline_missed=self._on_deadline)
-        self.reader = DataReader(node._readers_parent, self._topic, qos=profile.to_dds(msgs.type_hash(self.ros_type)),
-                                 listener=self._listener)
-        self._take_args = (self.reader._ref, _ANY, TAKE_BATCH)
-        if self.waitset:
-            node._attach_reader(self, pending=not live)
-
-    def _listener_off(self) -> None:
-        """Wait-set executor from now on: the listener keeps only the deadline callback."""
-        self.reader.set_listener(None)
-        self._listener = Listener(on_requested_deadline_missed=self._on_deadline)
-        self.reader.set_listener(self._listener)
-
-    def _on_data(self, reader) -> None:  # Cyclone's listener thread
-        try:
-            samples = ddspy_take(reader._ref, _ANY, 256)
-        except Exception:  # entity deleted during shutdown
-            return
-        if isinstance(samples, int):
-            return
-        for data, info in samples:
-            if info.valid_data:
-                self.deliver(data, info)
-
-    def _on_deadline(self, reader, status) -> None:  # Cyclone's listener thread
-        """QoS deadline watchdog: no sample within the profile's ``deadline`` (see ``qos.watchdog``)."""
-        self.deadline_missed = int(status.total_count)
-        self.node.diagnostics.count(f"deadline_missed{self.topic_name}")
-        if self.on_deadline_missed is not None:
-            self.node._enqueue(self.on_deadline_missed, self.deadline_missed)
-
-    def _decode(self, data: bytes, info):
-        """The callback's argument for one sample, or None (malformed CDR counted and dropped)."""
-        self.received += 1
-        if self.raw:
-            return (data, info)
-        try:
-            item = cdr.deserialize(self.msg_type, data)
-        except Exception as exc:  # malformed CDR never takes the node down
-            self.malformed += 1
-            self.node.diagnostics.count(f"malformed_cdr{self.topic_name}")
-            self.node.get_logger().warn(f"dropped malformed {self.ros_type} on {self.topic_name}: {exc}",
-                                        throttle_s=1.0)
-            return None
-        item.sample_info = info
-        return item
-
-    def deliver(self, data: bytes, info) -> None:
-        """Hand one serialised sample to the callback (malformed CDR is counted and dropped);
-        from any thread: it runs on the node's executor (at once if ``inline``)."""
-        item = self._decode(data, info)
-        if item is None:
-            return
-        if self.inline:
-            self.node._run_callback(self.callback, item)
-        else:
-            self.node._enqueue(self.callback, item)
-
-    def take_latest(self):
-        """Polled subscription: the newest valid sample that arrived since the last call (decoded,
-        as the callback would get it), or None.  No wake-up per sample: a status display's view
-        of a fast topic (use a KEEP_LAST(1) profile)."""
-        try:
-            samples = ddspy_take(*self._take_args)
-        except Exception:  # entity deleted during shutdown
-            return None
-        valid = [] if isinstance(samples, int) else [s for s in samples if s[1].valid_data]
-        self.received += max(len(valid) - 1, 0)  # _decode counts the one it decodes
-        return self._decode(*valid[-1]) if valid else None
-
-    def take_new(self) -> list:
-        """Polled subscription: every valid sample that arrived since the last call (decoded, oldest
-        first; malformed ones counted and dropped) -- what the reader's history kept of them."""
-        try:
-            samples = ddspy_take(*self._take_args)
-        except Exception:  # entity deleted during shutdown
-            return []
-        if isinstance(samples, int):
-            return []
-        items = (self._decode(data, info) for data, info in samples if info.valid_data)
-        return [m for m in items if m is not None]
-
-    def poll(self) -> int:
-        """An input of ``Node.create_input``: polled, hand the newest sample since the last call (or,
-        with ``history``, each one, oldest first) to its callback now, and return how many; a
-        callback input has had its samples delivered already and returns 0."""
-        if self._on_poll is None:
-            return 0
-        items = self.take_new() if self._poll_all else [m for m in (self.take_latest(),) if m is not None]
-        for item in items:
-            self._on_poll(item)
-        return len(items)
-
-    def _take_and_run(self) -> int:
-        """Wait-set executor, spinning thread: take up to TAKE_BATCH samples and run the callback
-        on each; returns the number of samples taken (valid or not)."""
-        try:
-            samples = ddspy_take(*self._take_args)
-        except Exception:  # entity deleted during shutdown
-            return 0
-        if isinstance(samples, int):
-            return 0
-        run = self.node._run_callback
-        for data, info in samples:
-            if info.valid_data:
-                item = self._decode(data, info)
-                if item is not None:
-                    run(self.callback, item)
-        return len(samples)
-
-    @property
-    def publisher_count(self) -> int:
-        return len(self.reader.get_matched_publications())
 
 
 class Node:
@@ -356,14 +114,7 @@ class Node:
         self.partition = qos_mod.partition_name(partition)       # '' = the default partition (ROS 2's)
         self.participant = DomainParticipant(self.domain_id, qos=Qos(Policy.Userdata(b"enclave=/;")))
         self._writers_parent, self._readers_parent = qos_mod.partition_parents(self.participant, self.partition)
-        self._ws = self._ws_idle = self._guard = 0
-        self._ws_subs: dict[int, Subscription] = {}  # read condition handle -> subscription
-        self._ws_pending: list[Subscription] = []     # still on the listener until the first spin
-        self._waitset_live = False
-        self._ws_xs = (ctypes.c_ssize_t * 1)()
-        self._guard_flag = ctypes.c_bool()
-        if self.executor in WAITSET_EXECUTORS:
-            self._create_waitset()
+        self._executor: executors.Executor = executors.create(self.executor, self)
         self.logger = Logger(self.fully_qualified_name, level=self.ros_args.log_level or "INFO")
         for why in filter(None, unmatched):
             self.logger.warn(why)
@@ -560,29 +311,16 @@ class Node:
         self.shutdown()
 
     def _enqueue(self, callback: Callable, item) -> None:
-        if self._guard:
-            self._queue.append((callback, item))  # deque.append is atomic
-            _c().set_guardcondition(self._guard, True)
-        else:
-            with self._cond:
-                self._queue.append((callback, item))
-                self._cond.notify()
+        """Run ``callback(item)`` on the executor (from any thread)."""
+        self._executor.enqueue(callback, item)
 
     def _wake(self) -> None:
-        if self._guard:
-            _c().set_guardcondition(self._guard, True)
-        else:
-            with self._cond:
-                self._cond.notify()
+        self._executor.wake()
 
-    def _create_waitset(self) -> None:
-        c = _c()  # children of the participant: deleted with it
-        self._ws = c.create_waitset(self.participant._ref)
-        self._guard = c.create_guardcondition(self.participant._ref)
-        self._ws_idle = c.create_waitset(self.participant._ref)   # the guard only: "paced" waits here
-        if self._ws < 0 or self._guard < 0 or self._ws_idle < 0 or c.waitset_attach(self._ws, self._guard, 0) < 0 \
-                or c.waitset_attach(self._ws_idle, self._guard, 0) < 0:
-            raise RuntimeError(f"cannot create the wait-set executor ({self._ws}, {self._ws_idle}, {self._guard})")
+    @property
+    def _ws(self) -> int:
+        """The wait-set executor's DDS wait-set (0: none)."""
+        return self._executor._ws
 
     def prefer_executor(self, executor: str) -> None:
         """The executor this node's own mode wants, unless ``executor=`` or ``$FG_EXECUTOR``
@@ -599,32 +337,15 @@ class Node:
             raise RuntimeError("the executor is chosen before the first spin")
         with self._exec_lock, self._cond:
             self.executor = executor
-            self._create_waitset()
+            self._executor = executors.create(executor, self)
             for sub in self.subscriptions:
                 if not sub.inline and not sub.polled:
                     sub.waitset = True
-                    self._attach_reader(sub, pending=True)
+                    self._executor.attach(sub, pending=True)
 
     def prefer_executor_for(self, realtime: bool) -> None:
         """``paced`` for a realtime loop on the wall clock, else the listener (see ``prefer_executor``)."""
         self.prefer_executor("paced" if realtime and not self.clock.sim else "listener")
-
-    def _attach_reader(self, sub: Subscription, pending: bool) -> None:
-        c = _c()
-        rc = c.create_readcondition(sub.reader._ref, _ANY)
-        if rc < 0 or c.waitset_attach(self._ws, rc, rc) < 0:
-            raise RuntimeError(f"cannot attach {sub.topic_name} to the wait-set ({rc})")
-        self._ws_subs[rc] = sub
-        self._ws_xs = (ctypes.c_ssize_t * (len(self._ws_subs) + 1))()
-        if pending:
-            self._ws_pending.append(sub)
-
-    def _start_waitset(self) -> None:
-        """First spin: the subscriptions leave the listener path (what it queued runs first)."""
-        self._waitset_live = True
-        for sub in self._ws_pending:
-            sub._listener_off()
-        self._ws_pending = []
 
     def _run_callback(self, callback: Callable, *args) -> None:
         try:
@@ -644,116 +365,7 @@ class Node:
             self._announce()
             if self.scheduling != scheduling.NORMAL:
                 scheduling.freeze_heap()
-        if self._ws:
-            return self._spin_once_waitset(timeout)
-        with self._exec_lock:
-            ran = self._run_due_timers()
-            if ran:
-                return True
-            wait = self._next_wait(timeout)
-            with self._cond:
-                if not self._queue and not self._shutdown.is_set() and (wait is None or wait > 0):
-                    self._cond.wait(wait)
-                item = self._queue.popleft() if self._queue else None
-            if item is not None:
-                self._run_callback(item[0], item[1])
-                ran = True
-            return self._run_due_timers() or ran
-
-    def _next_wait(self, timeout: float | None) -> float | None:
-        """Seconds until the next timer deadline, at most ``timeout`` (None: no timer, no timeout)."""
-        dues = [d for d in (tm.time_until_due() for tm in self._timers) if d is not None]
-        if timeout is not None:
-            dues.append(timeout)
-        return min(dues) if dues else None
-
-    def _take_ready(self, rel_ns: int) -> bool:
-        """Wait up to ``rel_ns`` for the wait-set, then take and dispatch what is ready."""
-        c = _c()
-        xs = self._ws_xs
-        n = c.waitset_wait(self._ws, xs, len(xs), rel_ns)
-        ran = False
-        for i in range(min(n, len(xs))):
-            sub = self._ws_subs.get(xs[i])
-            if sub is None:  # the guard condition: reset it (the caller then looks at the queue)
-                c.take_guardcondition(self._guard, self._guard_flag)
-            elif sub._take_and_run():
-                ran = True
-        return ran
-
-    def _spin_once_waitset(self, timeout: float | None) -> bool:
-        with self._exec_lock:
-            if not self._waitset_live:
-                self._start_waitset()
-            if self.executor == "paced" and any(tm.time_until_due() is not None for tm in self._timers):
-                return self._spin_once_paced(timeout)
-            ran = False
-            queue = self._queue
-            if queue:  # work queued by other threads (services, deadline callbacks, deliver(), start-up)
-                self._run_queued()
-                ran = True
-            # samples that arrived before a timer fell due run before it (under use_sim_time the
-            # /clock tick of t_k comes after the t_k samples, so a timer at t_k sees them)
-            if self._timers and self._take_ready(0):
-                ran = True
-            if self._run_due_timers() or ran:
-                return True
-            if self._shutdown.is_set():
-                return False
-            wait = self._next_wait(timeout)
-            rel_ns = _DDS_INFINITY if wait is None else max(0, int(wait * 1e9))
-            ran = self._take_ready(rel_ns)
-            if queue:
-                self._run_queued()
-                ran = True
-            if ran and self._timers:
-                self._take_ready(0)  # arrived while those callbacks ran: before the timers too
-            return self._run_due_timers() or ran
-
-    def _spin_once_paced(self, timeout: float | None) -> bool:
-        """"paced": run queued work; take the samples and run the timers only when one is due;
-        else sleep until the next deadline (or ``timeout``, or queued work) and look again."""
-        ran = bool(self._queue)
-        if ran:
-            self._run_queued()
-        if self._fire_paced():
-            return True
-        if ran or self._shutdown.is_set():
-            return ran
-        wait = self._next_wait(timeout)
-        c = _c()
-        if c.waitset_wait(self._ws_idle, self._ws_xs, 1, max(0, int(wait * 1e9))) > 0:
-            c.take_guardcondition(self._guard, self._guard_flag)   # woken for queued work
-        if self._queue:
-            self._run_queued()
-            ran = True
-        return self._fire_paced() or ran
-
-    def _fire_paced(self) -> bool:
-        if not any(tm.due() for tm in self._timers):
-            return False
-        self._take_ready(0)  # the samples that arrived since the last period, then the timers
-        self._run_due_timers()
-        return True
-
-    def _run_queued(self) -> None:
-        queue = self._queue
-        for _ in range(len(queue)):
-            callback, item = queue.popleft()
-            self._run_callback(callback, item)
-
-    def _run_due_timers(self) -> bool:
-        ran = False
-        for tm in self._timers:
-            if tm.due():
-                try:
-                    tm.fire()
-                except Exception as exc:
-                    self.callback_errors += 1
-                    self.diagnostics.count("callback_errors")
-                    self.logger.error(f"timer callback raised {type(exc).__name__}: {exc}", throttle_s=1.0)
-                ran = True
-        return ran
+        return self._executor.spin_once(timeout)
 
     def spin(self, until: Callable[[], bool] | None = None, timeout: float | None = None) -> None:
         """Process callbacks until ``shutdown()`` (SIGINT/SIGTERM), ``until()`` is true or ``timeout`` s."""
@@ -785,8 +397,8 @@ class Node:
         children += list(self._topics.values()) + [self._discovery_writer]
         with self._exec_lock:
             delete_participant(self.participant, children)  # the wait-set and its conditions with it
-            self._ws = self._ws_idle = self._guard = 0
-            self._ws_subs = {}
+            self._executor.close()
+            self._executor = executors.ListenerExecutor(self)  # from now on spin_once waits on the condition
 
     def __enter__(self):
         return self
@@ -807,54 +419,3 @@ def delete_participant(participant, children=()) -> None:
     if registry_.get(ref) is participant:
         del registry_[ref]
         participant._delete(ref)
-
-
-def main_wrapper(build: Callable[[list[str]], Node], argv: list[str] | None = None) -> int:
-    """Console-script entry: build the node, spin until SIGINT/SIGTERM; bad arguments exit 2.
-
-    ``build(argv)`` constructs the node (declaring its parameters); any ParameterError,
-    RosArgsError or name error becomes one clear line on stderr and exit code 2.
-    """
-    # Node processes keep the listener executor by default: the wait-set takes samples only when
-    # the node spins, so a burst into a KEEP_LAST(10) reader loses all but the newest ten (a
-    # torque_servo fed 1000 lockstep samples at once answered 62 of them in 60 s with the
-    # wait-set, all 1000 in 0.9 s with the listener; the bag replay test depends on it).  The
-    # wait-set wins on latency (bench/dds_latency.py): opt in with executor= or FG_EXECUTOR=waitset.
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parent.die_with_parent()
-    want_help = False
-    try:
-        want_help = any(a in ("-h", "--help") for a in ros_args.parse(argv).user_args)
-        if want_help:
-            argv = [a for a in argv if a not in ("-h", "--help")]
-        node = build(argv)
-        node.check_parameters()
-    except (ParameterError, ros_args.RosArgsError, names.NameError_, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if want_help:
-        try:
-            _print_help(node)
-        except BrokenPipeError:             # `NODE --help | head`
-            pipes.silence_stdout()
-        node.destroy()
-        return 0
-    try:
-        node.spin()
-    finally:
-        node.destroy()
-    return 0
-
-
-def _print_help(node) -> None:
-    """``NODE --help``: usage, the module's description, topics and the parameter table."""
-    print(f"usage: {node.name} [--ros-args [-r from:=to] [-p name:=value] [--params-file FILE]]\n")
-    module_doc = sys.modules[type(node).__module__].__doc__ if type(node).__module__ in sys.modules else None
-    print((module_doc or type(node).__doc__ or "").strip() + "\n")
-    hidden = {"/rosout", "/parameter_events"}
-    pubs = sorted({(p.topic_name, p.ros_type) for p in node.publishers if p.topic_name not in hidden})
-    subs = sorted({(s.topic_name, s.ros_type) for s in node.subscriptions if s.topic_name not in hidden})
-    print("publishes:\n" + "".join(f"  {t}  [{ty}]\n" for t, ty in pubs))
-    print("subscribes:\n" + "".join(f"  {t}  [{ty}]\n" for t, ty in subs))
-    print("parameters:\n" + node.parameters.table())
-    sys.stdout.flush()                      # a closed pipe raises here, not in the exit-time flush
