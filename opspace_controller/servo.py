@@ -1,48 +1,46 @@
 """The servo level of Khatib's two-level architecture: one call per servo period (pure, no DDS).
 
-``OpspaceServo.step(t, q, qd, coeffs, wrench)`` evaluates x, xd and J from the current joint state
-(Pinocchio kinematics of the robot data), takes Lambda, Jbar, B~, C~ (and A) from the most recent
-coefficients, runs the unified law eq. (47) / (69) with named, switchable torque terms, and returns
-the joint torque plus everything ``/opspace/state`` reports.
+``OpspaceServo.step(t, q, qd, coeffs, wrench)`` evaluates x, xd and J from the joint state (Pinocchio),
+takes Lambda, Jbar, B~, C~ (and A) from the most recent coefficients and runs the unified law
+Khatib 1987 eq. (47) / (69) as named, switchable terms (law.TorqueTerms, ServoConfig.use):
 
-Behaviour beyond the law (each documented, each tested):
-- references (force, pose goal, Omega / gains of a new task spec) move from old to new over
-  ``blend_time`` (no torque jump);  the commanded force also obeys ``force_rate_max``;
-- impact transition, eq. (48): in force-controlled directions the arm approaches at
-  ``approach_speed``; on first contact (|f| along Omega~ above ``contact_force``) pure dissipation
-  F_a = Lambda Omega~ F*_s (with ``kv_impact``) for ``impact_time``, then the force law (a force law
-  with ``handles_impact``, Volpe & Khosla's impact control, runs its own sequence instead);
-- hybrid switching (Volpe & Khosla 1993 sec. 6.4): a TaskSpec with switch_on_force > 0 enters force
-  control above it and, with switch_off_force > 0, leaves it below that (hysteresis, evaluated at
-  ``switch_rate``); without, contact is entered once above ``contact_force`` (unidirectional);
-- a new force law (TaskSpec.strategy) takes over bumplessly: preloaded with the old law's output and
-  blended with it over ``blend_time`` (``set_force_law``);
-- singular neighbourhood (sec. VIII, coefficients with rank < m): Lambda / Jbar act in the
-  well-conditioned subspace; the motion along the singular direction is controlled through s(q)
-  with null-space joint forces: into the singularity (s -> 0) when the goal lies on that side,
-  out of it to the posture sign ``singular_posture`` (s -> +-s0) otherwise;
+    tau = tau_task + tau_nullspace + tau_coriolis + tau_gravity
+
+returning the joint torque plus everything ``/opspace/state`` reports.  Beyond the law (each tested):
+- blends (blend.Blend): Omega / Omega~ and gains of a new task spec, the force reference, the pose goal
+  and a new force law (TaskSpec.strategy, preloaded with the old law's output) move from old to new
+  over ``blend_time`` (no torque jump); the commanded force also obeys ``force_rate_max``;
+- phases (phases.PhaseMachine): approach at ``approach_speed``, the eq. (48) impact transition on first
+  contact, force control, hybrid switching (Volpe & Khosla 1993 sec. 6.4), hold;
+- singular neighbourhood (singular.SingularServo, sec. VIII): the s(q) servo in the null space;
 - hold (gravity compensation with damping) when the coefficients or the wrench are older than
   their limit, when a fault was reported, or in ``mode`` hold;
 - limits: workspace box on the goal, wrench norms, joint torque and torque rate.
+The caller's joint velocity: strategies.velocity.VelocityEstimator (Volpe & Khosla 1993 eq. (27)).
+Every name other modules import from here stays importable from here.
 """
 from __future__ import annotations
 
-from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
 
+from opspace_controller.blend import Blend, lerp, lerp_pose, lerp_task
 from opspace_controller.dynamics import LWA, Coefficients, DynamicsCoefficientsLaw, velocity_term
 from opspace_controller.force_law import PIForceLaw
-from opspace_controller.strategies.hybrid import HybridSwitch
-from opspace_controller.law import (hold_torque, limit_torque, limit_wrench, motion_command,
+from opspace_controller.law import (TERMS, hold_torque, limit_torque, limit_wrench, motion_command,
                                     nullspace_torque, rate_limit, unified_torque, workspace_clip)
+from opspace_controller.phases import (PHASE_BLEND, PHASE_FAULT, PHASE_FORCE, PHASE_FREE_MOTION, PHASE_IMPACT,
+                                       PhaseMachine)
+from opspace_controller.singular import SingularServo
 from opspace_controller.strategies.base import StrategyReference, StrategyState
+from opspace_controller.strategies.hybrid import HybridSwitch
+from opspace_controller.strategies.velocity import VelocityEstimator
 from opspace_controller.task import TaskGains, TaskSelection, rotation_error
 
-PHASE_FREE_MOTION, PHASE_IMPACT, PHASE_BLEND, PHASE_FORCE, PHASE_FAULT = 0, 1, 2, 3, 255
-"""OpspaceState.PHASE_* (PHASE_FAULT: holding, see ``hold_reason``)."""
+__all__ = ["PHASE_BLEND", "PHASE_FAULT", "PHASE_FORCE", "PHASE_FREE_MOTION", "PHASE_IMPACT", "Blend",
+           "OpspaceServo", "PhaseMachine", "ServoConfig", "ServoOutput", "SingularServo", "VelocityEstimator"]
 
 
 def _six(v: np.ndarray) -> np.ndarray:
@@ -52,28 +50,6 @@ def _six(v: np.ndarray) -> np.ndarray:
     out = np.zeros(6)
     out[:v.size] = v
     return out
-
-
-class VelocityEstimator:
-    """Joint velocity by encoder differencing over n samples (Volpe & Khosla 1993 eq. (27)):
-    qd = [q(t) - q(t - nT)] / (nT), with the actual sample times (fewer samples at start)."""
-
-    def __init__(self, n: int = 3):
-        if n < 1:
-            raise ValueError(f"velocity averaging n must be >= 1, got {n}")
-        self.n = int(n)
-        self._hist: deque = deque(maxlen=self.n + 1)
-
-    def reset(self) -> None:
-        self._hist.clear()
-
-    def __call__(self, t: float, q: np.ndarray) -> np.ndarray:
-        q = np.asarray(q, dtype=float)
-        if self._hist and t <= self._hist[-1][0]:
-            self._hist.clear()                              # time went back: restart
-        self._hist.append((t, q.copy()))
-        t0, q0 = self._hist[0]
-        return np.zeros_like(q) if t == t0 else (q - q0) / (t - t0)
 
 
 @dataclass
@@ -169,24 +145,22 @@ class OpspaceServo:
         if self.m not in (2, 3, 6) or tuple(dyn.axes) not in ((0, 1), (0, 1, 2), (0, 1, 2, 3, 4, 5)):
             raise ValueError("the servo supports task axes (x, y), (x, y, z) or all six")
         self.force_law = PIForceLaw(i_limit=self.cfg.i_limit)
-        self._gains = (gains or TaskGains()).check()
-        self._gains_old, self._sel_t = self._gains, -np.inf
+        gains = (gains or TaskGains()).check()
         self._sel = (selection or TaskSelection()).check()
-        self._omegas = self._sel.omegas()
-        self._omegas_old = self._omegas
-        self.force_law.set_gains(self._gains.kf_p, self._gains.kf_i)
+        # the four blends (blend.Blend), each from its old to its new value over cfg.blend_time:
+        # task ((Omega, Omega~), gains), force reference f_d, goal pose (p, R), force law (set_force_law)
+        task = (self._sel.omegas(), gains)
+        self._task = Blend(task, task, mix=lerp_task)
+        self._force = Blend(np.zeros(6), np.zeros(6))   # new: the target force f_d (base axes)
+        self._goal = Blend(mix=lerp_pose)               # new: the (p [m], R) target (None: hold where we start)
+        self._law = Blend()                             # old: the law being replaced (None: no change running)
+        self.force_law.set_gains(gains.kf_p, gains.kf_i)
         self.force_law.set_axes(~np.concatenate([self._sel.sigma_f, self._sel.sigma_tau]))
-        self._law_old, self._law_t = None, -np.inf     # the law being replaced, and when (set_force_law)
         self._last_fa: tuple | None = None              # (state, ref, wrench) of the last force-law call
-        self.switch: HybridSwitch | None = None         # bidirectional hybrid switch (set_task)
-        self._f_d = np.zeros(6)                     # target force (base axes)
         self._f_ref = np.zeros(6)                   # rate-limited, blended force reference
-        self._goal: tuple | None = None             # (p [m], R) target
-        self._goal_old: tuple | None = None
-        self._goal_t = -np.inf
         self._ff = (np.zeros(6), np.zeros(6))     # desired twist / acceleration feed-forward (eq. 31)
-        self._f_old, self._f_t = np.zeros(6), -np.inf
-        self.phase, self._impact_t0 = PHASE_FREE_MOTION, None
+        self._phases = PhaseMachine()               # free / impact / force / fault, hybrid switch
+        self._singular = SingularServo(dyn, lambda q: self.kinematics(q, np.zeros(self.n))[0])
         self._tau_prev: np.ndarray | None = None
         self._t_prev: float | None = None
         self.fault = ""                             # set by the caller (bad input) -> hold
@@ -201,42 +175,35 @@ class OpspaceServo:
         A new task ends a safety retreat (the user has re-commanded the arm)."""
         selection, gains = selection.check(), gains.check()
         self.retreat_reason = ""
-        on, off = float(switch_on), float(switch_off)
-        switch = None
-        if on > 0 or off > 0:                               # ValueError unless 0 <= off < on
-            switch = HybridSwitch(on if on > 0 else self.cfg.contact_force, off, bidirectional=off > 0,
-                                  rate_hz=self.cfg.switch_rate)
-            switch.in_force = self.switch.in_force if self.switch is not None else \
-                self.phase not in (PHASE_FREE_MOTION, PHASE_FAULT)
-        a = self._alpha(t, self._sel_t)
-        self._omegas_old = tuple((1 - a) * o + a * n for o, n in zip(self._omegas_old, self._omegas))
-        self._gains_old = self._gains_old.blend(self._gains, a)
-        self._sel, self._gains, self._sel_t, self.switch = selection, gains, t, switch
-        self._omegas = self._sel.omegas()
-        self.force_law.set_gains(self._gains.kf_p, self._gains.kf_i)
+        switch = self._phases.new_switch(float(switch_on), float(switch_off), self.cfg.contact_force,
+                                         self.cfg.switch_rate)
+        a = self._task.alpha(t, self.cfg.blend_time)
+        self._task = Blend(self._task.mixed(a), (selection.omegas(), gains), t, lerp_task)
+        self._sel, self._phases.switch = selection, switch
+        self.force_law.set_gains(gains.kf_p, gains.kf_i)
         self.force_law.set_axes(~np.concatenate([self._sel.sigma_f, self._sel.sigma_tau]))
 
     def set_force_law(self, t: float, law) -> None:
         """Replace the force law at time t [s] without a torque jump: the new law is preloaded with the
         old one's last output (where it has an integrator) and both outputs are blended over
         ``blend_time`` (strategies.blend: the step added is at most the gap times dt / blend_time)."""
-        law.set_gains(self._gains.kf_p, self._gains.kf_i)
+        law.set_gains(self.gains.kf_p, self.gains.kf_i)
         law.set_axes(~np.concatenate([self._sel.sigma_f, self._sel.sigma_tau]))
         if self._last_fa is not None and hasattr(law, "preload"):
             st, ref, w, _ = self._last_fa
             law.preload(w, st, ref)
         law.integrate = self.force_law.integrate
-        self._law_old, self._law_t, self.force_law = self.force_law, t, law
+        self._law, self.force_law = Blend(self.force_law, law, t), law
 
     @property
     def force_controlled(self) -> bool:
         """The task spec in force (or being blended in) force-controls some direction (Omega~ != 0)."""
-        return bool(np.any(self._omegas[1]))
+        return bool(np.any(self._task.new[0][1]))
 
     def set_force(self, t: float, f_base: np.ndarray) -> None:
         """Desired wrench on the environment [N, N m], base axes, about the control point."""
         f_base = np.asarray(f_base, dtype=float).reshape(6)
-        self._f_old, self._f_t, self._f_d = self._f_ref.copy(), t, f_base.copy()
+        self._force = Blend(self._f_ref.copy(), f_base.copy(), t)
 
     def set_goal(self, t: float, p: np.ndarray, R: np.ndarray, v=None, a=None) -> None:
         """Goal pose (position [m], rotation matrix), base_link; clipped into the workspace box.  v, a:
@@ -244,9 +211,8 @@ class OpspaceServo:
         self._ff = (np.zeros(6) if v is None else np.pad(np.asarray(v, dtype=float), (0, 3)),
                     np.zeros(6) if a is None else np.pad(np.asarray(a, dtype=float), (0, 3)))
         p = workspace_clip(np.asarray(p, dtype=float), self.cfg.workspace_lo, self.cfg.workspace_hi)
-        if self._goal is not None:
-            self._goal_old = self._goal_now(t)
-        self._goal, self._goal_t = (p, np.asarray(R, dtype=float)), t
+        old = self._goal.old if self._goal.new is None else self._goal.at(t, self.cfg.blend_time)
+        self._goal = Blend(old, (p, np.asarray(R, dtype=float)), t, lerp_pose)
 
     @property
     def selection(self) -> TaskSelection:
@@ -254,7 +220,7 @@ class OpspaceServo:
 
     @property
     def gains(self) -> TaskGains:
-        return self._gains
+        return self._task.new[1]
 
     @property
     def force_reference(self) -> np.ndarray:
@@ -263,21 +229,25 @@ class OpspaceServo:
 
     @property
     def goal(self):
-        return self._goal
+        return self._goal.new
 
-    def _alpha(self, t: float, t0: float) -> float:
-        T = self.cfg.blend_time
-        return 1.0 if T <= 0 or t - t0 >= T else max(0.0, (t - t0) / T)
+    @property
+    def phase(self) -> int:
+        """OpspaceState.PHASE_* of the last step (phases.PhaseMachine)."""
+        return self._phases.phase
 
-    def _goal_now(self, t: float) -> tuple:
-        a = self._alpha(t, self._goal_t)
-        if self._goal_old is None or a >= 1.0:
-            return self._goal
-        p0, R0 = self._goal_old
-        p1, R1 = self._goal
-        # interpolate the rotation on SO(3): R0 exp(a log(R0^T R1))
-        R = R0 @ pin.exp3(a * pin.log3(R0.T @ R1))
-        return (1 - a) * p0 + a * p1, R
+    @phase.setter
+    def phase(self, value: int) -> None:
+        self._phases.phase = value
+
+    @property
+    def switch(self) -> HybridSwitch | None:
+        """The bidirectional hybrid switch of the task in force (set_task), or None."""
+        return self._phases.switch
+
+    @switch.setter
+    def switch(self, value: HybridSwitch | None) -> None:
+        self._phases.switch = value
 
     # ------------------------------------------------------------------ kinematics
     def kinematics(self, q: np.ndarray, qd: np.ndarray):
@@ -300,6 +270,10 @@ class OpspaceServo:
         A = pin.crba(self.model, self.data, q)
         return hold_torque(g, np.diag(A).copy(), qd, self.cfg.hold_damping)
 
+    def signed_s(self, q: np.ndarray) -> float:
+        """Signed singularity measure s(q) (singular.SingularServo.signed_s)."""
+        return self._singular.signed_s(q)
+
     # ------------------------------------------------------------------ the servo step
     def step(self, t: float, q, qd, coeffs: Coefficients | None, coeffs_age: float,
              f_meas: np.ndarray | None = None, wrench_age: float = 0.0) -> ServoOutput:
@@ -311,23 +285,17 @@ class OpspaceServo:
         dt = 0.0 if self._t_prev is None else max(0.0, t - self._t_prev)
         self._t_prev = t
         p, R, J6, xd6 = self.kinematics(q, qd)
-        if self._goal is None:
-            self._goal = (p.copy(), R.copy())                # hold where we start
+        if self._goal.new is None:
+            self._goal = replace(self._goal, new=(p.copy(), R.copy()))    # hold where we start
         f6 = np.zeros(6) if f_meas is None else np.asarray(f_meas, dtype=float).reshape(6)
         fn = float(np.linalg.norm(f6[:3]))
         if cfg.contact_force_max > 0 and fn > cfg.contact_force_max and not self.retreat_reason:
             self._retreat(t, p, R, f6[:3] / fn, fn)
         # blended selection and gains (no jump on a new task spec)
-        a = self._alpha(t, self._sel_t)
-        if a >= 1.0:
-            (Omega6, Omega_t6), gains = self._omegas, self._gains
-        else:
-            Omega6, Omega_t6 = ((1 - a) * o + a * nw for o, nw in zip(self._omegas_old, self._omegas))
-            gains = self._gains_old.blend(self._gains, a)
+        (Omega6, Omega_t6), gains = self._task.at(t, cfg.blend_time)
         force_dirs = bool(np.trace(Omega_t6[:m, :m]) > 1e-9)
         # references: blended force, rate limited
-        af = self._alpha(t, self._f_t)
-        f_target = (1 - af) * self._f_old + af * self._f_d
+        f_target = self._force.mixed(self._force.alpha(t, cfg.blend_time))
         self._f_ref = rate_limit(f_target, self._f_ref, cfg.force_rate_max, dt) if dt > 0 else f_target
         f_err6 = self._f_ref - f6
         reason = self.fault
@@ -342,15 +310,15 @@ class OpspaceServo:
         xd = xd6[sl]
         Omega, Omega_t = Omega6[sl, sl], Omega_t6[sl, sl]
         # x - x_d: position error and quaternion rotation error (sec. V)
-        p_d, R_d = self._goal_now(t)
+        p_d, R_d = self._goal.at(t, cfg.blend_time)
         e6 = np.concatenate([p - p_d, rotation_error(R, R_d)])
         # F*_m: eq. (31) or (32)-(33)
         Fm = motion_command(e6[sl], xd, gains.kp[sl], gains.kv[sl], self._ff[0][sl], self._ff[1][sl], v_max=cfg.v_max)
         # F*_s: velocity damping in force-controlled directions (eq. 46), approach speed in free motion
-        phase = self._update_phase(t, Omega_t6, f6)
+        phase = self._phases.update(t, Omega_t6, f6, self.force_law, cfg.contact_force, cfg.impact_time)
         v_app = np.zeros(m)
         if phase == PHASE_FREE_MOTION and cfg.approach_speed > 0:
-            fdir = Omega_t @ self._f_d[sl]
+            fdir = Omega_t @ self._force.new[sl]
             nf = float(np.linalg.norm(fdir[:3]))
             if nf > 0:
                 v_app[:3] = cfg.approach_speed * fdir[:3] / nf
@@ -378,14 +346,24 @@ class OpspaceServo:
         q_err = None if cfg.q_posture is None else q - cfg.q_posture
         gamma_ns = nullspace_torque(J, coeffs.Jbar, coeffs.A, qd, cfg.k_vq, cfg.k_pq, q_err)
         if coeffs.singular:
-            gamma_ns = gamma_ns + self._singular_torque(q, qd, J, coeffs, e6[sl])
-        # eq. (47) / (69)
+            gamma_ns = gamma_ns + self._singular.torque(q, qd, J, coeffs, e6[sl], cfg.singular_posture, cfg.k_s)
+        # eq. (47) / (69) as named terms (law.TorqueTerms)
         terms = unified_torque(J, coeffs.Lambda, Omega, Omega_t, Fm, Fs, Fa, btilde, coeffs.g, gamma_ns,
                                cfg.decoupling)
-        tau = terms.total(cfg.use)
+        # tau = tau_task + tau_nullspace + tau_coriolis + tau_gravity, each switched by cfg.use (use_*
+        # parameters; absent: on), summed left to right from 0 as TorqueTerms.total does (the same bits)
+        on = cfg.use.get
+        tau = 0
+        if on("task", True):
+            tau = tau + terms.task                # J^T [Lambda (Omega F*_m + Omega~ F*_s) + Omega~ F*_a]
+        if on("nullspace", True):
+            tau = tau + terms.nullspace           # [I - J^T Jbar^T] Gamma_s (eq. 63), + sec. VIII
+        if on("coriolis", True):
+            tau = tau + terms.coriolis            # b~ (eq. 39)
+        if on("gravity", True):
+            tau = tau + terms.gravity             # g
         tau = self._limit(tau, dt)
-        return ServoOutput(tau=tau, terms={k: getattr(terms, k) for k in ("task", "nullspace", "coriolis",
-                                                                          "gravity")},
+        return ServoOutput(tau=tau, terms={k: getattr(terms, k) for k in TERMS},
                            phase=phase, x=p, R=R, xd=xd6, f=f6, f_err=f_err6, hold_reason=self.retreat_reason)
 
     # ------------------------------------------------------------------ pieces
@@ -393,7 +371,7 @@ class OpspaceServo:
         """Contact-force ceiling tripped: every axis motion-controlled (blended over ``blend_time``) toward
         a goal ``retreat_distance`` back from the surface (against the force the tool exerts)."""
         cfg = self.cfg
-        self.set_task(t, TaskSelection(), self._gains, 0.0, 0.0)
+        self.set_task(t, TaskSelection(), self.gains, 0.0, 0.0)
         self.set_force(t, np.zeros(6))
         self.set_goal(t, p - cfg.retreat_distance * f_dir, R)
         self.ceiling_trips += 1
@@ -407,13 +385,13 @@ class OpspaceServo:
         dt = max(dt, 1e-9)                                  # first call: no history yet
         out = self.force_law(st, ref, dt)
         w = out.wrench
-        a = self._alpha(t, self._law_t)
-        if self._law_old is not None:
-            if a < 1.0:
-                self._law_old.integrate = self.force_law.integrate
-                w = (1 - a) * self._law_old(st, ref, dt).wrench + a * w
+        a = self._law.alpha(t, self.cfg.blend_time)
+        if self._law.old is not None:
+            if a < 1.0:                                     # the two laws' outputs, blended
+                self._law.old.integrate = self.force_law.integrate
+                w = lerp(self._law.old(st, ref, dt).wrench, w, a)
             else:
-                self._law_old = None
+                self._law = Blend()                         # done: the old law is dropped
         self._last_fa = (st, ref, np.array(w, dtype=float), out.phase)
         return w, out.phase
 
@@ -428,78 +406,6 @@ class OpspaceServo:
     def _hold_output(self, t, dt, q, qd, p, R, xd6, f6, f_err6, reason) -> ServoOutput:
         tau = self._limit(self.hold(q, qd), dt)
         self.force_law.reset()
-        self.phase, self._impact_t0 = PHASE_FAULT, None
+        self._phases.hold()
         return ServoOutput(tau=tau, terms={"hold": tau}, phase=PHASE_FAULT, x=p, R=R, xd=xd6, f=f6,
                            f_err=f_err6, hold_reason=reason)
-
-    def _update_phase(self, t: float, Omega_t6: np.ndarray, f6: np.ndarray) -> int:
-        """Free motion -> (eq. 48 impact transition for impact_time) -> force control, on first contact."""
-        cfg = self.cfg
-        if self.phase == PHASE_FAULT:
-            self.phase = PHASE_FREE_MOTION
-        if np.trace(Omega_t6) < 1e-9:
-            self.phase = PHASE_FREE_MOTION
-            return self.phase
-        f_dir = float(np.linalg.norm((Omega_t6 @ f6)[:3]))
-        impact_time = 0.0 if self.force_law.handles_impact else cfg.impact_time
-        if self.switch is not None:                         # Volpe & Khosla sec. 6.4 hysteresis
-            was = self.switch.in_force
-            now = self.switch.update(t, f_dir)
-            if was and not now and self.force_law.handles_impact:
-                self.switch.in_force = now = True           # impact control is unidirectional (sec. 6.5)
-            if was and not now:                             # below switch_off: back to free motion
-                self.phase, self._impact_t0 = PHASE_FREE_MOTION, None
-                self.force_law.reset()
-                return self.phase
-            entering = now and self.phase == PHASE_FREE_MOTION
-        else:
-            entering = self.phase == PHASE_FREE_MOTION and f_dir > cfg.contact_force
-        if entering:
-            self.phase, self._impact_t0 = (PHASE_IMPACT, t) if impact_time > 0 else (PHASE_FORCE, None)
-            if self.phase == PHASE_FORCE:
-                self.force_law.reset()
-        if self.phase == PHASE_IMPACT and t - self._impact_t0 >= impact_time:
-            self.phase = PHASE_FORCE
-            self.force_law.reset()
-        return self.phase
-
-    def signed_s(self, q: np.ndarray) -> float:
-        """Signed singularity measure: sigma_min(J) times sign det(J J^T-consistent square part)."""
-        J = self.dyn.jacobian(q)
-        sig = np.linalg.svd(J, compute_uv=False)
-        sign = np.sign(np.linalg.det(J)) if J.shape[0] == J.shape[1] else 1.0
-        return float(sig[-1] * (sign if sign != 0 else 1.0))
-
-    def _singular_torque(self, q, qd, J, coeffs: Coefficients, e: np.ndarray) -> np.ndarray:
-        """Sec. VIII: control the motion along the singular direction through s(q) with joint forces
-        of the null space of the well-conditioned task: s -> 0 when the goal lies in the direction the
-        singularity moves the end-effector, s -> posture * s0 (leaving D_s) otherwise."""
-        cfg, dyn = self.cfg, self.dyn
-        u = coeffs.U_singular[:, 0]
-        s = self.signed_s(q)
-        # gradient of s(q) by central differences of the Pinocchio Jacobian
-        h, n = 1e-6, self.n
-        grad = np.array([(self.signed_s(q + h * np.eye(n)[i]) - self.signed_s(q - h * np.eye(n)[i])) / (2 * h)
-                         for i in range(n)])
-        gn2 = float(grad @ grad)
-        if gn2 < 1e-12:
-            return np.zeros(n)
-        # which way along u does leaving the singularity with the chosen posture move the tool?
-        post = 1.0 if cfg.singular_posture >= 0 else -1.0
-        step = 0.05 * post * grad / np.sqrt(gn2)
-        x0 = self.kinematics(q, np.zeros(n))[0]
-        x1 = self.kinematics(q + step, np.zeros(n))[0]
-        d_out = float(u @ (x1 - x0)[:len(u)] if len(u) <= 3 else u[:3] @ (x1 - x0))
-        e_u = -float(u @ e)                                   # u . (x_d - x)
-        s_target = 1.5 * post * dyn.s0 if e_u * d_out > 0 and abs(e_u) > 1e-4 else 0.0
-        kp, kv = cfg.k_s
-        # s-ddot* = kp (s_t - s) - kv s-dot
-        sdd = kp * (s_target - s) - kv * float(grad @ qd)
-        # Gamma_0 = grad s * beta: qdd = N A^-1 Gamma_0 with N = I - Jbar J, so s-ddot = beta grad^T N A^-1 grad
-        # (grad^T (A^-1 - Jbar J A^-1) grad >= 0: the A^-1-weighted part of grad s outside the task)
-        Ainv_g = np.linalg.solve(coeffs.A, grad)
-        den = float(grad @ Ainv_g - grad @ (coeffs.Jbar @ (J @ Ainv_g)))
-        if den < 1e-9:
-            return np.zeros(n)
-        gamma0 = grad * (sdd / den)
-        return gamma0 - J.T @ (coeffs.Jbar.T @ gamma0)

@@ -15,6 +15,9 @@ Damping in stiff contact: a lagged velocity K_v v(t - tau) on x = sin wt splits 
 x' (damping) and K_v w sin(w tau) x (stiffness): at 90 deg the "damping" only stiffens.
 :func:`contact_closed_loop` gives the exact discrete poles of mass m on stiffness k with ZOH
 force -K_v v_avg at period T, from which :func:`damping_ratio` reads the damping.
+
+:class:`VelocityEstimator` is the one eq (27) implementation (the graph's opspace_controller node
+and the servo use it on the joint-state stamps); :class:`NSampleVelocity` feeds it a fixed clock.
 """
 from __future__ import annotations
 
@@ -25,35 +28,60 @@ import numpy as np
 from opspace_controller.strategies._checks import positive
 
 
-class NSampleVelocity:
-    """Eq (27) on a vector signal: v = (p_k - p_{k-n}) / (n T).  Until n samples are stored, the
-    oldest stored sample is used (so v = 0 on the first call)."""
+class VelocityEstimator:
+    """Eq (27) on the actual sample times: qd = [q(t_k) - q(t_{k-n})] / (t_k - t_{k-n}), the oldest stored
+    sample while fewer are stored (qd = 0 on the first call); time going back restarts.  n: an integer
+    >= 1, or one per joint (the paper's 5, 5, 5, 3, 3, 3 in contact)."""
 
-    def __init__(self, n, period_s: float):
-        n_arr = np.atleast_1d(np.asarray(n))
-        if not np.all((n_arr >= 1) & (n_arr == np.round(n_arr))):
-            raise ValueError(f"n must be integers >= 1, got {n!r}")
-        self.n = n_arr.astype(int)
-        self.period_s = positive(period_s, "period_s")
-        self._hist: deque = deque(maxlen=int(self.n.max()) + 1)
+    def __init__(self, n=3):
+        n_arr = np.asarray(n)
+        if not (n_arr.size and np.all((n_arr >= 1) & (n_arr == np.round(n_arr)))):
+            raise ValueError(f"velocity averaging n must be integers >= 1, got {n!r}")
+        self.n = int(n_arr) if n_arr.ndim == 0 else n_arr.astype(int).reshape(-1)
+        self._hist: deque = deque(maxlen=int(np.max(self.n)) + 1)
 
     def reset(self) -> None:
         self._hist.clear()
+
+    def __call__(self, t: float, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if self._hist and t <= self._hist[-1][0]:
+            self._hist.clear()                              # time went back: restart
+        self._hist.append((t, q.copy()))
+        if isinstance(self.n, int):
+            t0, q0 = self._hist[0]
+            return np.zeros_like(q) if t == t0 else (q - q0) / (t - t0)
+        # per joint j: the sample n_j back (the oldest stored while fewer), same arithmetic as above
+        h = len(self._hist)
+        old = [self._hist[max(0, h - 1 - int(k))] for k in np.broadcast_to(self.n, q.shape)]
+        t0 = np.array([o[0] for o in old])
+        q0 = np.array([o[1][j] for j, o in enumerate(old)])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(t == t0, 0.0, (q - q0) / (t - t0))
+
+
+class NSampleVelocity(VelocityEstimator):
+    """:class:`VelocityEstimator` on a fixed sample clock t_k = k T (k counted from the last reset):
+    v = (p_k - p_{k-n}) / (t_k - t_{k-n}).  Rejects NaN / inf samples and a change of size."""
+
+    def __init__(self, n, period_s: float):
+        super().__init__(n)
+        self.n = np.atleast_1d(self.n)
+        self.period_s = positive(period_s, "period_s")
+        self._k = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self._k = 0
 
     def __call__(self, p) -> np.ndarray:
         p = np.asarray(p, dtype=float).reshape(-1)
         if not np.all(np.isfinite(p)):
             raise ValueError("position sample contains NaN or inf")
-        if self._hist and self._hist[-1].shape != p.shape:
-            raise ValueError(f"position sample: expected {self._hist[-1].size} values, got {p.size}")
-        self._hist.append(p.copy())
-        n = np.broadcast_to(self.n, p.shape)
-        h = len(self._hist)
-        idx = np.minimum(n, h - 1)
-        old = np.array([self._hist[h - 1 - i][j] for j, i in enumerate(idx)])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            v = np.where(idx > 0, (p - old) / (np.maximum(idx, 1) * self.period_s), 0.0)
-        return v
+        if self._hist and self._hist[-1][1].shape != p.shape:
+            raise ValueError(f"position sample: expected {self._hist[-1][1].size} values, got {p.size}")
+        t, self._k = self._k * self.period_s, self._k + 1
+        return super().__call__(t, p)
 
 
 def frequency_response(n: int, period_s: float, freq_hz) -> np.ndarray:
