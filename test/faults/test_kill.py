@@ -124,10 +124,13 @@ def test_sigstop_servo_past_the_amplifier_deadline_then_sigcont(graph, domain_id
             loop.servo.signal(signal.SIGCONT)
         n = len(loop.act)
         loop.spin_until(lambda: sum(1 for _, u in loop.act[n:] if any(u)) >= 100, 60, "driven periods after SIGCONT")
-        b = loop.fresh_diag("/sim_plant")
-        c = loop.fresh_diag("/sim_plant")
-        fresh = (int(c["steps"]) - int(b["steps"])) - (int(c["stale_command_periods"])
-                                                        - int(b["stale_command_periods"]))
+        for _ in range(20):     # a window in which the plant was driven (a starved realtime loop on a
+            b = loop.fresh_diag("/sim_plant")          # loaded machine may miss every period of one)
+            c = loop.fresh_diag("/sim_plant")
+            fresh = (int(c["steps"]) - int(b["steps"])) - (int(c["stale_command_periods"])
+                                                            - int(b["stale_command_periods"]))
+            if fresh > 0:
+                break
         assert fresh > 0, (b, c)                                  # the plant is driven again
         loop.spin_until(lambda: loop.diag.get("/torque_servo", "watchdog") == "ok", 30, "servo watchdog ok")
         assert loop.servo.alive and loop.plant.alive and loop.commander.alive

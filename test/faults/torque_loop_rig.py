@@ -71,6 +71,7 @@ class TorqueLoop:
 
     def stop_recorder(self) -> dict:
         """SIGINT the recorder; returns its summary (recorded, received, lost) and the bag's stamps."""
+        self.rec.stopped = True               # stopped on purpose: its exit is no failure of the graph
         self.rec.signal(signal.SIGINT)
         assert self.rec.popen.wait(30) == 0, self.rec.output()
         self.g.wait(lambda: any(line.startswith("lost messages") for line in self.rec.lines), 10, "summary")
