@@ -11,6 +11,7 @@ import re
 import socket
 import struct
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -87,12 +88,19 @@ class FoxgloveClient:
             if op == 8:
                 raise ConnectionError("server sent close")
 
-    def wait_channels(self, topics, limit=2000):
+    def wait_channels(self, topics, limit=2000, within_s: float = 60.0):
+        """Read frames until every topic is advertised (the bridge advertises a topic once it has
+        discovered a writer of it: on a loaded machine that may take longer than one read's timeout)."""
+        deadline = time.monotonic() + within_s
         for _ in range(limit):
             if set(topics) <= set(self.channels):
                 return
-            self.next_message()
-        raise AssertionError(f"channels {topics} not advertised; got {sorted(self.channels)}")
+            try:
+                self.next_message()
+            except TimeoutError:
+                if time.monotonic() > deadline:
+                    break
+        raise AssertionError(f"channels {topics} not advertised within {within_s:g} s; got {sorted(self.channels)}")
 
     def close(self):
         self.sock.close()
