@@ -22,6 +22,7 @@ shutdown event.
 
 from __future__ import annotations
 
+import abc
 import ctypes
 import sys
 from typing import TYPE_CHECKING, Callable
@@ -90,7 +91,7 @@ def _c() -> _DdsC:
     return _dds_c
 
 
-class Executor:
+class Executor(abc.ABC):
     """What every executor shares: the node's queue of callbacks (``enqueue`` and ``wake``, from any
     thread) and its timers, which ``spin_once(timeout)`` runs on the spinning thread, waiting up to
     ``timeout`` s for work; ``attach(sub, pending)`` hands it a subscription to take samples from."""
@@ -108,9 +109,9 @@ class Executor:
         self._shutdown = node._shutdown
         self._timers = node._timers
 
+    @abc.abstractmethod
     def spin_once(self, timeout: float | None) -> bool:
         """Run due timers and at most the queued callbacks; wait up to ``timeout`` s for work."""
-        raise NotImplementedError
 
     def attach(self, sub: Subscription, pending: bool) -> None:
         """Take ``sub``'s samples on the spinning thread (``pending``: its listener queues them until
