@@ -327,11 +327,7 @@ def cmd_topic_pub(args) -> int:
             node.create_timer(1.0 / args.rate, tick)
             node.spin(until=lambda: times is not None and sent[0] >= times)
         # let reliable readers acknowledge the last samples before the writer goes away
-        if pub.matched_count:
-            try:
-                pub.writer.wait_for_acks(1_000_000_000)
-            except Exception:  # cyclonedds 11 raises AttributeError on its own timeout path
-                pass
+        pub.wait_for_acks(1.0)
         if args.keep_alive > 0:
             node.spin(timeout=args.keep_alive)
     finally:

@@ -7,6 +7,7 @@ by the spinning thread of a wait-set executor, or by the owner's polls (``polled
 
 from __future__ import annotations
 
+import threading
 from typing import TYPE_CHECKING, Callable
 
 from . import cdr, dds_config, msgs, qos as qos_mod
@@ -61,6 +62,16 @@ class Publisher:
     def matched_count(self) -> int:
         return len(self.writer.get_matched_subscriptions())
 
+    def wait_for_acks(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` until every reliable reader acknowledged what was written (before
+        the writer goes: a reader may still be taking the last samples); True when they all did."""
+        if not self.matched_count:
+            return True
+        try:
+            return bool(self.writer.wait_for_acks(int(timeout_s * 1e9)))
+        except Exception:  # cyclonedds 11 raises AttributeError on its own timeout path
+            return False
+
 
 class Subscription:
     """A DDS reader on a ROS topic; the callback gets the message (or ``(bytes, info)`` if raw)."""
@@ -81,6 +92,7 @@ class Subscription:
         self._poll_all = False
         self.received = 0
         self.malformed = 0
+        self._queued, self._queued_lock = 0, threading.Lock()    # handed to the executor, callback not run
         self.deadline_missed = 0
         self.on_deadline_missed = on_deadline_missed
         self._topic = node._dds_topic(self.msg_type, self.topic_name)
@@ -153,7 +165,20 @@ class Subscription:
         if self.inline:
             self.node._run_callback(self.callback, item)
         else:
-            self.node._enqueue(self.callback, item)
+            with self._queued_lock:
+                self._queued += 1
+            self.node._enqueue(self._dispatch, item)
+
+    def _dispatch(self, item) -> None:
+        with self._queued_lock:
+            self._queued -= 1
+        self.node._run_callback(self.callback, item)    # a failing callback reported by its own name
+
+    @property
+    def sources(self) -> int:
+        """Matched writers plus samples received and not yet handed to the callback: while > 0, a
+        sample may still come (a writer that just left may have left samples in the node's queue)."""
+        return self.publisher_count + self._queued
 
     def take_latest(self):
         """Polled subscription: the newest valid sample that arrived since the last call (decoded,

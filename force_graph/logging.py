@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 import threading
 import time
@@ -9,6 +10,13 @@ import time
 from .clock import ns_to_stamp
 
 LEVELS = {"DEBUG": 10, "INFO": 20, "WARN": 30, "WARNING": 30, "ERROR": 40, "FATAL": 50}
+_NUMBER = re.compile(r"[-+]?\d[\d.e+-]*")
+
+
+def throttle_key(level: str, text: str) -> str:
+    """What a throttled line is one of: its level and text with the numbers taken out (``holding:
+    coefficients 0.104 s old`` and ``... 0.092 s old`` are the same line, throttled together)."""
+    return level + _NUMBER.sub("#", text[:80])
 
 
 class Logger:
@@ -35,7 +43,7 @@ class Logger:
             return
         now = time.time()
         if throttle_s > 0:
-            key = level + text[:60]
+            key = throttle_key(level, text)
             with self._lock:
                 if now - self._last.get(key, -1e18) < throttle_s:
                     return

@@ -18,6 +18,7 @@ class WrenchBuffer:
     """Wrenches by acquisition stamp [ns], with the deterministic pick of the lockstep contract."""
 
     def __init__(self, keep: int = 512):
+        """``keep``: at most this many wrenches kept (the oldest go first)."""
         self.stamps: list[int] = []
         self.items: list = []
         self.keep = keep
@@ -40,6 +41,12 @@ class WrenchBuffer:
         """(stamp, item) of the latest wrench acquired <= t - delay, or None."""
         i = bisect.bisect_right(self.stamps, t - delay)
         return None if i == 0 else (self.stamps[i - 1], self.items[i - 1])
+
+    def forget_before(self, t: int) -> None:
+        """Drop the wrenches no pick at or after ``t`` [ns] can return (the latest <= t stays)."""
+        i = bisect.bisect_right(self.stamps, t) - 1
+        if i > 0:
+            del self.stamps[:i], self.items[:i]
 
     def latest(self):
         return (self.stamps[-1], self.items[-1]) if self.stamps else None

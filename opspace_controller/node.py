@@ -54,7 +54,7 @@ class OpspaceControllerNode(Node):
         self.create_subscription("geometry_msgs/msg/WrenchStamped", "opspace/force_command", self.commands.on_force)
         self.create_subscription("geometry_msgs/msg/PoseStamped", "opspace/pose_command", self.commands.on_pose)
         self.loop.input("sensor_msgs/msg/JointState", "joint_states", self._on_states)
-        self.inputs.declare_needs(self.loop, lambda: sub_c.publisher_count, lambda: sub_w.publisher_count,
+        self.inputs.declare_needs(self.loop, lambda: sub_c.sources, lambda: sub_w.sources,
                                   self.commands.uses_wrench, self.commands.run_schedule)
         for k in COUNTERS:
             self.diagnostics.count(k, 0)

@@ -12,6 +12,9 @@ from opspace_controller.inputs import wrench_vector
 from force_graph.lockstep import Grid
 from opspace_controller.lockstep import WrenchBuffer
 
+LOCKSTEP_KEEP = 4096
+"""Lockstep: at most this many coefficient and wrench samples kept ahead of the servo's steps (a
+replay's player may run seconds ahead of a loaded controller; the ones steps passed are dropped)."""
 WRENCH_HINT = "it must exceed the age of the driver's newest wrench at a plant sample: set gaps plus the 8th transfer"
 
 
@@ -38,14 +41,16 @@ class ServoInputs:
     """The coefficients and wrench a servo step at t_k uses.  ``deterministic`` (lockstep): the
     coefficients stamped at t_k's coefficient grid point (``cstamp``) and the latest wrench acquired
     <= t_k - ``delay_ns``, each the latest when it is missing, no wrench before ``from_ns`` (a tare);
-    otherwise (realtime) the latest of each."""
+    otherwise (realtime) the latest of each.  Deterministic, what a step passed is dropped (never
+    what a later step may use, however far ahead the inputs run), at most LOCKSTEP_KEEP kept."""
 
     def __init__(self, deterministic: bool, delay_ns: int, from_ns: int, dims: tuple[int, int, dict], refuse,
                  arrived, keep_coefficients: int = 8):
-        self.deterministic, self.delay_ns, self.from_ns, self.keep = deterministic, delay_ns, from_ns, keep_coefficients
+        self.deterministic, self.delay_ns, self.from_ns = deterministic, delay_ns, from_ns
+        self.keep = LOCKSTEP_KEEP if deterministic else keep_coefficients
         self.dims, self.refuse, self.arrived = dims, refuse, arrived      # dims: (n, m, joint index by name)
         self.coeffs: dict[int, object] = {}
-        self.wrenches = WrenchBuffer()
+        self.wrenches = WrenchBuffer(LOCKSTEP_KEEP if deterministic else 512)
 
     def on_coefficients(self, msg) -> None:
         try:
@@ -81,8 +86,12 @@ class ServoInputs:
 
     def coefficients(self, cstamp: int | None):
         """(stamp, coefficients) for a step whose grid point is ``cstamp`` [ns], or None."""
-        if self.deterministic and cstamp in self.coeffs:
-            return cstamp, self.coeffs[cstamp]
+        if self.deterministic and cstamp is not None:
+            newest = max(self.coeffs, default=None)
+            for k in [k for k in self.coeffs if k < cstamp and k != newest]:
+                del self.coeffs[k]                     # steps come in stamp order: no later one uses them
+            if cstamp in self.coeffs:
+                return cstamp, self.coeffs[cstamp]
         return self.latest_coefficients()
 
     def wrench_used(self, s: int) -> bool:
@@ -105,4 +114,6 @@ class ServoInputs:
         """(stamp, (frame, w)) for a step at ``s`` [ns], or None."""
         if not self.wrench_used(s):
             return None
+        if self.deterministic:
+            self.wrenches.forget_before(s - self.delay_ns)
         return (self.deterministic and self.wrenches.pick(s, self.delay_ns)) or self.wrenches.latest()

@@ -50,7 +50,7 @@ class TorqueServoNode(Node):
         js_in = JointStates(state_order, b.gear, b.hold is not None)   # (N q_dot, q, q_dot) per sample
         states = self.loop.input("sensor_msgs/msg/JointState", "joint_states",  # realtime: the newest, at a sample
                                  lambda m: self.js.put(stamp_to_ns(m.header.stamp), js_in.take(m)), latest=True)
-        self.js = Side(self.loop, "joint_states", lambda: states.publisher_count)
+        self.js = Side(self.loop, "joint_states", lambda: states.sources)
         if p.lockstep_command_wait > 0:
             self.loop.need("command", lambda s, _: self.command.seen >= s, degrade=True)
         # the writer last: a lockstep plant that sees it has (very likely) matched our readers already

@@ -35,6 +35,10 @@ from .scan import read_summary
 PLAY_SWITCH_INTERVAL_S = 2e-4
 
 
+ACK_WAIT_S = 2.0
+"""After the last message: how long the player waits for reliable readers' acknowledgements [s]."""
+
+
 def playback_qos(offered: Sequence[QosProfile]) -> QosProfile:
     """Publisher QoS for a topic recorded with ``offered`` profiles (one per original publisher).
 
@@ -178,6 +182,10 @@ def play(path: str | Path, options: PlayOptions, *, domain_id: int | None = None
                 line.close()
         out(f"played {stats.published} messages, {stats.clock_ticks} /clock ticks, "
             f"max lateness {stats.max_late_s * 1e3:.3f} ms")
+        if not stop.is_set():      # the last samples reach reliable readers before the writers go
+            deadline = time.monotonic() + ACK_WAIT_S
+            for p in pubs.values():
+                p.wait_for_acks(max(0.0, deadline - time.monotonic()))
         return stats
     finally:
         for sig, handler in previous.items():

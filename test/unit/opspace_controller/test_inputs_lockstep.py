@@ -48,3 +48,25 @@ def test_grid_crossings_and_wrench_pick():
     assert not w.ready(10_000_000, 4_000_000)           # nothing acquired after 6 ms yet
     assert w.ready(9_000_000, 4_000_000)
     assert w.pick(9_000_000, 4_000_000)[0] == 3_400_000
+
+
+def test_lockstep_inputs_far_ahead_of_the_steps_are_all_kept_until_passed():
+    """A replay's player may publish coefficients and wrenches seconds ahead of a loaded controller's
+    steps: each step still gets the coefficients of its own grid point and its own wrench pick (a
+    count-bounded buffer had dropped them, and the replayed commands differed); what steps passed goes."""
+    from opspace_controller.servo_inputs import ServoInputs
+    ms = 1_000_000
+    inp = ServoInputs(True, 4 * ms, 0, (6, 6, {}), refuse=None, arrived=lambda: None)
+    for k in range(300):                                  # 3 s of 100 Hz coefficients, 2.4 ms wrenches
+        inp.add_coefficients(k * 10 * ms, f"c{k}")
+    for k in range(1250):
+        inp.wrenches.add(k * 2_400_000, k)
+    for s in range(10 * ms, 2_990 * ms, 10 * ms):         # then the steps, each at a grid point
+        assert inp.coefficients(s) == (s, f"c{s // (10 * ms)}")
+        assert inp.wrench(s)[0] == (s - 4 * ms) // 2_400_000 * 2_400_000       # the latest <= t - D
+    assert len(inp.coeffs) <= 2 and len(inp.wrenches.stamps) <= 1250 - 1240      # the passed ones dropped
+    assert inp.coefficients(5 * ms)[0] == 2_990 * ms      # a grid point dropped or never sent: the latest
+    realtime = ServoInputs(False, 0, 0, (6, 6, {}), refuse=None, arrived=lambda: None)
+    for k in range(100):
+        realtime.add_coefficients(k, k)
+    assert realtime.coefficients(None) == (99, 99) and len(realtime.coeffs) == 8

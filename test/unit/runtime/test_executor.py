@@ -328,3 +328,26 @@ def test_paced_takes_samples_only_when_a_timer_falls_due(domain_id, executor):
         else:
             assert due_at_sample == [False] * 3
 
+
+
+def test_a_writer_gone_with_samples_still_queued_leaves_sources(domain_id):
+    """A lockstep input asks "may a sample still come?" as ``Subscription.sources``: matched writers
+    plus samples received and not yet called back.  A player that published and exited leaves its
+    last samples in the listener's queue: until they are handed over, the input still has sources
+    (answering "no writer" then had stepped a sample without the coefficients queued behind it)."""
+    with Node("src_sub", domain_id=domain_id, executor="listener", install_signal_handlers=False) as node:
+        got = []
+        sub = node.create_subscription(WRENCH, "/exec/src", lambda m: got.append(m.wrench.force.z), qos.LOCKSTEP_INPUTS)
+        assert sub.sources == 0
+        with Node("src_pub", domain_id=domain_id, install_signal_handlers=False) as pub_node:
+            pub = pub_node.create_publisher(WRENCH, "/exec/src", qos.LOCKSTEP_INPUTS)
+            assert _wait(None, lambda: pub.matched_count and sub.publisher_count)
+            msg = pub.msg_type()
+            for k in range(5):
+                msg.wrench.force.z = float(k)
+                pub.publish(msg)
+            assert pub.wait_for_acks(10.0)
+            assert _wait(None, lambda: sub.sources == 1 + 5)    # the writer and five queued samples
+        assert _wait(None, lambda: sub.publisher_count == 0)
+        assert sub.sources == 5 and got == []                   # the writer went; its samples did not
+        assert _wait(node, lambda: len(got) == 5) and sub.sources == 0 and got == [0.0, 1.0, 2.0, 3.0, 4.0]
