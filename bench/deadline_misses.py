@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     ap.add_argument("--config", help="params file for fgraph up (ROS 2 layout)")
     ap.add_argument("--preset", choices=("paper", "modern"), default="paper")
     a = ap.parse_args(argv)
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 201 + os.getpid() % 20))
+    domain = dds_config.free_domain_id(201, 20)
     extra = ["--preset", a.preset] + (["--config", a.config] if a.config else [])
     runs = progress.track(range(a.runs), "deadline misses", "run")
     rows = [one_run(domain, a.warm_up, a.periods, extra) for _ in runs]

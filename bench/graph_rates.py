@@ -46,7 +46,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from force_graph import progress, qos  # noqa: E402
+from force_graph import dds_config, progress, qos  # noqa: E402
 from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.launch import Graph, fgraph_argv  # noqa: E402
 from force_graph.node import Node  # noqa: E402
@@ -254,7 +254,7 @@ def main() -> int:
     args = ap.parse_args()
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 100 + os.getpid() % 50))
+    domain = dds_config.free_domain_id(100, 50)
     command = " ".join([Path(sys.executable).name, *sys.argv])
     with progress.Bar(len(args.presets) + (0 if args.no_baselines else 1), "graph rates", "run") as bar:
         base = None if args.no_baselines else baselines(domain, min(args.seconds, 5.0))

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from force_graph import dds_config
 from force_graph.bag.reader import read
 from force_graph.launch import fgraph_argv
 from proc_stat import children_cpu_seconds  # bench/, the script's folder
@@ -116,7 +117,7 @@ def main(argv=None) -> int:
     ap.add_argument("--delay", type=int, default=0, help="lockstep: sim_plant lockstep_delay [periods]")
     ap.add_argument("--out", type=Path, default=Path("out/bench/holds_still"))
     a = ap.parse_args(argv)
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 100 + os.getpid() % 50))
+    domain = dds_config.free_domain_id(100, 50)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "bag"
         print(f"fgraph up --mode {a.mode} for {a.seconds:g} s, recording ...", flush=True)

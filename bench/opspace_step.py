@@ -10,13 +10,12 @@ coefficient update < 100 us at p50; >= 500 Hz as a process.  Figures on a loaded
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 
 import numpy as np
 
-from force_graph import progress
+from force_graph import dds_config, progress
 from force_graph.clock import ns_to_stamp
 from force_graph.launch import Graph
 from force_graph.node import Node
@@ -96,7 +95,7 @@ def main(argv=None) -> None:
                   f"{r['servo_step_us'][1]:10.1f}   < 50 us p50")
     for k, v in MC3200_US.items():
         progress.echo(f"{'MC3200 ' + k:44s} {v:10.0f}")
-    domain = int(os.environ.get("ROS_DOMAIN_ID", str(150 + os.getpid() % 50)))
+    domain = dds_config.free_domain_id(150, 50)
     for rate in (500.0, 1000.0):
         achieved = node_rate(rate, a.seconds, domain)
         bar.update()

@@ -18,7 +18,6 @@ Usage: ``PYTHONPATH=. .venv/bin/python bench/recorder_flood.py [--seconds 3] [--
 from __future__ import annotations
 
 import argparse
-import os
 import shutil
 import signal
 import struct
@@ -29,7 +28,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from force_graph import progress  # noqa: E402
+from force_graph import dds_config, progress  # noqa: E402
 
 CONTROL = "/actuator_command"
 CONTROL_TYPE = "force_graph_msgs/msg/ActuatorCommand"
@@ -98,7 +97,7 @@ def run(seconds: float, flood: bool, out: Path, rate_hz: float = 1000.0, depth: 
     from force_graph.bag import read_raw
     from force_graph.launch import Graph, fgraph_argv
 
-    domain = 150 + os.getpid() % 50
+    domain = dds_config.free_domain_id(150, 50)
     bag = out / "flood_bag"
     if bag.exists():
         shutil.rmtree(bag)

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import os
 import pstats
 import sys
 import time
 
 import numpy as np
 
-from force_graph import progress  # noqa: E402
+from force_graph import dds_config, progress  # noqa: E402
 
 
 from sim_plant import (ContactEnvironment, Plane, Plant, PlantConfig,  # noqa: E402
@@ -51,7 +50,7 @@ def _graph(args, u_gc: np.ndarray) -> None:
     from force_graph.launch import Graph
     from force_graph.node import Node
 
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 150 + os.getpid() % 50))
+    domain = dds_config.free_domain_id(150, 50)
     n = int(round(args.seconds / args.period))
     params = {"control_period": args.period, "rate_hz": args.rate, "diagnostics_period": 0.25,
               "lockstep_timeout": 5.0}

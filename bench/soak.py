@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import signal
 import sys
@@ -34,6 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from force_graph import dds_config  # noqa: E402
 from force_graph_bringup.commanders import commander_argv  # noqa: E402
 from experiments.common.output import DEFAULT_ROOT, out_dir  # noqa: E402
 from force_graph_bringup.up import REALTIME  # noqa: E402
@@ -177,7 +177,7 @@ def main(argv=None) -> int:
     ap.add_argument("--settle", type=float, default=3.0, help="seconds after start-up before measuring")
     ap.add_argument("--out", type=Path, default=DEFAULT_ROOT / "bench" / "soak", help="output folder")
     args = ap.parse_args(argv)
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 150 + os.getpid() % 50))
+    domain = dds_config.free_domain_id(150, 50)
     r = soak(args.seconds, args.graph, args.out, domain, settle=args.settle, sample_period=args.sample_period)
     return 0 if all(r["alive"].values()) else 1
 

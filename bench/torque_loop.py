@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 
-from force_graph import progress  # noqa: E402
+from force_graph import dds_config, progress  # noqa: E402
 from force_graph_bringup.up import REALTIME  # noqa: E402
 from force_graph.clock import stamp_to_ns  # noqa: E402
 from force_graph.launch import Graph  # noqa: E402
@@ -94,7 +94,7 @@ def main() -> int:
     ap.add_argument("--sensor-timeout", type=float, default=0.0,
                     help="torque_servo sensor_timeout [s] (0: its default, 10 periods and at least 10 ms)")
     args = ap.parse_args()
-    domain = int(os.environ.get("ROS_DOMAIN_ID", 150 + os.getpid() % 50))
+    domain = dds_config.free_domain_id(150, 50)
     print(f"command: {' '.join([Path(sys.executable).name, *sys.argv])}  (domain {domain}, {os.cpu_count()} cores)")
     head = (f"{'trigger':>7} {'rate':>6} {'achieved':>9} {'jit p50':>8} {'jit p99':>8} {'overruns':>8} {'lat p50':>8} "
             f"{'lat p99':>8} {'e2e p50':>8} {'e2e p99':>8} {'answered':>8} {'late':>6} "

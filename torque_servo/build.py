@@ -94,7 +94,7 @@ def status(d, servo, seq: int, mode: str, refused: int, armed: bool = True) -> N
 def watchdog_log(logger, diagnostics, ramp_s: float):
     """The watchdog's state changes as log lines; a trip (ok -> safe_hold or ramping) is counted
     (watchdog_trips), and so is each safe hold (safe_holds) and each hold that had to ramp to 0 V
-    (safe_hold_ramps)."""
+    (safe_hold_ramps); the warnings at most once a second each (an overloaded machine trips often)."""
     diagnostics.counters.update(dict.fromkeys(("watchdog_trips", "safe_holds", "safe_hold_ramps"), 0))
 
     def on_transition(old: str, new: str, reason: str) -> None:
@@ -102,11 +102,12 @@ def watchdog_log(logger, diagnostics, ramp_s: float):
             diagnostics.count("watchdog_trips")
         if new == "safe_hold":
             diagnostics.count("safe_holds")
-            logger.warn(f"watchdog: {reason}, blending into the safe hold g(q) - D q_dot in {ramp_s} s")
+            logger.warn(f"watchdog: {reason}, blending into the safe hold g(q) - D q_dot in {ramp_s} s",
+                        throttle_s=1.0)
         elif new == "ramping":
             if old == "safe_hold":
                 diagnostics.count("safe_hold_ramps")
-            logger.warn(f"watchdog: {reason}, ramping to zero torque in {ramp_s} s")
+            logger.warn(f"watchdog: {reason}, ramping to zero torque in {ramp_s} s", throttle_s=1.0)
         else:
             logger.info(f"watchdog: {old} -> {new}")
     return on_transition
