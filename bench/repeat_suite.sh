@@ -3,8 +3,10 @@
 # burners at nice 10 (default: one per core).  Run 1 is the CI entry point (`.ci/run`: install, tests,
 # portable tests, lint), runs 2..N `make test`;
 # after each run `git status --porcelain` must be empty.  Writes only to a temporary folder.
+# CORETYPES: one OpenBLAS core type per run, space-separated ("-": the CPU's own), e.g.
+# "- Haswell Prescott - -" for issue 27's `OPENBLAS_CORETYPE=... make test` beside the burners.
 #
-#   [BURNERS=nproc] bench/repeat_suite.sh [RUNS=10] [LOG=/tmp/repeat_suite.log]
+#   [BURNERS=nproc] [CORETYPES=...] bench/repeat_suite.sh [RUNS=10] [LOG=/tmp/repeat_suite.log]
 #
 # Prints one line per run (rc, seconds, pytest summary) to the log and stdout; exits 0 only if
 # every run passed and left the clone clean.
@@ -23,14 +25,17 @@ for _ in $(seq 1 "$BURNERS"); do
 done
 trap 'kill $BUSY 2>/dev/null' EXIT
 echo "commit $(git rev-parse --short HEAD), $RUNS runs beside $BURNERS nice-10 burners, start $(date -u +%FT%TZ)" | tee "$LOG"
+read -r -a TYPES <<< "${CORETYPES:-}"
 failed=0
 for i in $(seq 1 "$RUNS"); do
   start=$(date +%s)
+  core=${TYPES[$((i - 1))]:--}
+  if [ "$core" = - ]; then unset OPENBLAS_CORETYPE; else export OPENBLAS_CORETYPE=$core; fi
   if [ "$i" = 1 ]; then CI=true bash .ci/run > "$WORK/run_$i.log" 2>&1; else CI=true make test > "$WORK/run_$i.log" 2>&1; fi
   rc=$?
   dirty=$(git status --porcelain | wc -l)
   summary=$(grep -E '[0-9]+ (passed|failed)' "$WORK/run_$i.log" | tail -1)
-  echo "run $i rc=$rc $(( $(date +%s) - start )) s, dirty files $dirty: $summary" | tee -a "$LOG"
+  echo "run $i (OpenBLAS core type ${OPENBLAS_CORETYPE:-own}) rc=$rc $(( $(date +%s) - start )) s, dirty files $dirty: $summary" | tee -a "$LOG"
   if [ "$rc" != 0 ] || [ "$dirty" != 0 ]; then
     failed=$((failed + 1))
     grep -E '^(FAILED|ERROR)' "$WORK/run_$i.log" | tee -a "$LOG"

@@ -5,7 +5,9 @@ Definitions (also in docs/glossary.md):
   steady-state error (mean of the settled last 20 % of each half period, relative to the
   commanded swing), settling time (10 % of the settled swing) -- of the settled square-wave response;
 - response ratio: settled response swing / commanded swing [-];
-- tracking peak / RMS error relative to the commanded amplitude [-].
+- tracking peak / RMS error relative to the commanded amplitude [-];
+- saturation share: the share of a joint's amplifier commands at its limit (|U| >= (1 - 1e-3) U_max)
+  [-], beside the command's standard deviation [V] -- how much of the time a loop runs bang-bang.
 """
 from __future__ import annotations
 
@@ -16,6 +18,21 @@ import numpy as np
 RESPONSE_FRACTION = 0.1
 """A square wave "produces a response" when the settled measured torque swing is at least this
 fraction of the commanded swing [-] (our measurable definition of the Fig 9(a) threshold)."""
+
+SATURATED = 1e-3
+"""A command within this fraction of its limit counts as saturated [-]."""
+
+
+def saturation(u: np.ndarray, limit) -> tuple[np.ndarray, np.ndarray]:
+    """(share of samples at the limit [-], standard deviation) per column of ``u`` (samples x joints),
+    ``limit`` the |u| bound per column (or one for all).  No samples: NaN."""
+    u = np.asarray(u, dtype=float)
+    if u.ndim != 2 or not len(u):
+        n = u.shape[1] if u.ndim == 2 else 0
+        return np.full(n, np.nan), np.full(n, np.nan)
+    at = np.abs(u) >= (1.0 - SATURATED) * np.broadcast_to(np.asarray(limit, dtype=float), u.shape[1:])
+    return at.mean(axis=0), u.std(axis=0)
+
 
 def square_wave(amplitude: float, half_period_s: float, n_half: int, period_s: float) -> np.ndarray:
     """+A / -A square wave starting at +A, ``n_half`` half periods, sampled every period [N.m]."""

@@ -9,8 +9,8 @@ messages on ``/opspace/*`` at given plant times --
     free-space move -> approach and impact (eq 48 transition) -> regulate -10 N -> slide 4 cm along x
     while holding the force (hybrid: x motion, z force) -> force step to -20 N -> retreat
 
--- and ends with a one-screen summary (force error per phase, bounces, tracking error, rates,
-paper figures beside ours) and PNG plots.  Everything goes to ``--out`` (default ``out/demo``).
+-- and ends with a one-screen summary (force error per phase, bounces, tracking error, each joint's
+share of amplifier commands at the limit and their spread, rates, paper figures beside ours) and PNG plots.  Everything goes to ``--out`` (default ``out/demo``).
 
     .venv/bin/python -m experiments.demo.force_task [--out DIR] [--short]
 """
@@ -25,14 +25,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from experiments.common.metrics import saturation
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.graph_run import PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
 from force_graph import dds_config
 from force_graph import progress, qos
+from force_graph import bag
 from force_graph.bag import bag_info
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import Graph, fgraph_argv
 from force_graph.node import Node
+from robot_models import puma560_drives
 
 PERIOD = 0.002
 """Plant control period [s] (the torque servo's 500 Hz)."""
@@ -164,7 +167,34 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
     info = bag_info(out / "bag")
     recorder = {"messages": info.message_count, "lost": info.lost_messages, "bag": str(out / "bag")}
     return {"st": st, "ct": ct, "phases": phases, "steps": steps, "duration": duration, "wall_s": wall,
-            "recorder": recorder, "start_pose": start_pose}
+            "recorder": recorder, "start_pose": start_pose, "actuator": actuator_commands(out / "bag", n_ns)}
+
+
+def actuator_commands(bag_dir, until_ns: int) -> dict[int, list[float]]:
+    """The recorded /actuator_command voltages U [V] by stamp [ns], stamped within the plant run."""
+    u = {}
+    for _topic, _t, m in bag.read(bag_dir, ["/actuator_command"]):
+        k = stamp_to_ns(m.header.stamp)
+        if 0 <= k <= until_ns:
+            u[k] = list(m.voltage)
+    return u
+
+
+def chatter(r: dict) -> dict:
+    """Per joint, the share of amplifier commands at the +-U_max limit [-] and the std of U [V]: over
+    the force task (from the force TaskSpec to the retreat) and over the whole run (issue 31)."""
+    u = r["actuator"]
+    keys = np.array(sorted(u), dtype=np.int64)
+    volts = np.array([u[k] for k in keys], dtype=float).reshape(len(keys), -1)
+    limit = [d.amp_limit for d in puma560_drives()]
+    t_force = min(s.t for s in r["steps"] if s.what == "task_force")
+    t_motion = min(s.t for s in r["steps"] if s.what == "task_motion" and s.t > t_force)
+    out = {"commands": int(len(keys)), "limit_v": limit}
+    for name, sel in (("force_task", (keys >= t_force * 1e9) & (keys < t_motion * 1e9)),
+                      ("whole_run", np.ones(len(keys), dtype=bool))):
+        share, std = saturation(volts[sel], limit)
+        out[name] = {"saturated_share": share.tolist(), "u_std_v": std.tolist(), "samples": int(sel.sum())}
+    return out
 
 
 def summarize(r: dict) -> dict:
@@ -204,7 +234,8 @@ def summarize(r: dict) -> dict:
     return {"phases": phases, "bounces_after_first_contact": losses, "contact_transitions": bounces,
             "slide_x_error_m": float(abs(x[sel].mean() - x_goal)) if sel.any() else None,
             "force_step_rise_s": rise, "wall_s": r["wall_s"], "plant_s": r["duration"],
-            "real_time_factor": r["duration"] / r["wall_s"], "recorder": r["recorder"], "paper": PAPER}
+            "real_time_factor": r["duration"] / r["wall_s"], "recorder": r["recorder"], "actuator": chatter(r),
+            "paper": PAPER}
 
 
 def plot(r: dict, path) -> None:
@@ -274,6 +305,12 @@ def report(s: dict) -> str:
               "against the paper (Khatib 1987 sec. IX, COSMOS on the PUMA 560):",
               f"{'claim':38s} {'paper':>9s} {'ours':>10s}  verdict"]
     lines += [f"{claim:38s} {paper:>9s} {ours:>10s}  {verdict}" for claim, paper, ours, verdict in verdicts(s)]
+    a = s["actuator"]
+    lines += ["", f"amplifier commands (/actuator_command, {a['commands']} in the bag), joints 1-"
+              f"{len(a['limit_v'])}:"]
+    for name, label in (("force_task", "force task"), ("whole_run", "whole run")):
+        lines += [f"  {label:10s} at +-U_max {' '.join(f'{x:6.1%}' for x in a[name]['saturated_share'])}",
+                  f"  {'':10s} U std [V] {' '.join(f'{x:6.2f}' for x in a[name]['u_std_v'])}"]
     lines += ["",
               f"{s['plant_s']:.2f} s of plant time in {s['wall_s']:.1f} s wall (lockstep, real-time factor "
               f"{s['real_time_factor']:.2f}); bag: {s['recorder']['messages']} messages, "
