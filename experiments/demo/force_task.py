@@ -10,7 +10,8 @@ messages on ``/opspace/*`` at given plant times --
     while holding the force (hybrid: x motion, z force) -> force step to -20 N -> retreat
 
 -- and ends with a one-screen summary (force error per phase, bounces, tracking error, each joint's
-share of amplifier commands at the limit and their spread, rates, paper figures beside ours) and PNG plots.  Everything goes to ``--out`` (default ``out/demo``).
+share of amplifier commands at the limit and their spread, rates, paper figures beside ours) and PNG
+plots.  Everything goes to ``--out`` (default ``out/demo``).
 
     .venv/bin/python -m experiments.demo.force_task [--out DIR] [--short]
 """
