@@ -138,11 +138,32 @@ def test_set_rate_clumping_decimation_and_age(graph, probe):
     assert (len(inside) - 1) / (stamps[-1] - stamps[0]) == pytest.approx(312.0, rel=0.02)
     dec = Decimator.paper_300hz()
     assert all(s in seq_of and dec.keeps(seq_of[s]) for s in inside)
-    # age at the consumer: never younger than START -> 8th transfer (840 us minimum), typically a few ms
+    # age at the consumer: never younger than START -> 8th transfer (840 us minimum); no backlog (the
+    # median under AGE_NO_BACKLOG_S; a few ms on a quiet machine, 23.5 ms beside two nice-10 burners:
+    # the wall-clock bound of 20 ms is test_wrench_age_on_a_quiet_machine, behind `timing`)
     age = np.array([t - stamp_to_ns(m.header.stamp) for t, m in wr]) * 1e-9
     assert age.min() > cfg.first_transfer_delay_s + sum(cfg.transfer_gaps_s)
-    assert np.median(age) < 0.02
+    assert np.median(age) < AGE_NO_BACKLOG_S, np.median(age)
     assert all(m.header.frame_id == "ft_sensor" for _, m in wr)
+
+
+AGE_NO_BACKLOG_S = 0.25
+"""A median wrench age above this [s] means wrenches queue up behind a backlog, not a slow wake-up."""
+
+
+@pytest.mark.timing      # wall-clock: on a loaded host the median age grows (23.5 ms beside two burners)
+def test_wrench_age_on_a_quiet_machine(graph, probe):
+    """On a quiet machine a wrench reaches its consumer within 20 ms (median over 3 s at 416 Hz): the
+    driver answers each clump of transfers as it completes."""
+    cfg = LordStreamConfig()
+    probe.q, probe.truth = Q0, true_wrench(Q0)
+    start_driver(graph, probe, input_timeout=1.0)
+    probe.wait(lambda: len(probe.wrenches) > 0, 10, "first valid wrench (tare done)")
+    w0, t_start = len(probe.wrenches), time.time_ns()
+    probe.node.spin(until=lambda: time.time_ns() - t_start > 3.0e9, timeout=4.0)
+    age = np.array([t - stamp_to_ns(m.header.stamp) for t, m in probe.wrenches[w0:]]) * 1e-9
+    assert len(age) > 1000 and age.min() > cfg.first_transfer_delay_s + sum(cfg.transfer_gaps_s)
+    assert np.median(age) < 0.02, np.median(age)
 
 
 def test_known_wrench_after_tare_and_tool_compensation(graph, probe):
