@@ -102,7 +102,7 @@ def start_driver(graph, probe, **params):
 
 
 def test_set_rate_clumping_decimation_and_age(graph, probe):
-    """5 s at the paper's 416 Hz: stamps, transfer offsets and arrivals match the parameters within 2 %;
+    """5 s at the paper's 416 Hz: stamps and transfer offsets match the parameters within 2 %, no set lost;
     the 300 Hz policy delivers 312 Hz; every wrench is at least one clump old on arrival."""
     cfg = LordStreamConfig()
     probe.q, probe.truth = Q0, true_wrench(Q0)
@@ -110,7 +110,6 @@ def test_set_rate_clumping_decimation_and_age(graph, probe):
     probe.wait(lambda: len(probe.wrenches) > 0, 10, "first valid wrench (tare done)")
     g0, w0, t_start = len(probe.gauges), len(probe.wrenches), time.time_ns()
     probe.node.spin(until=lambda: time.time_ns() - t_start > 5.0e9, timeout=6.0)
-    t_end = time.time_ns()
     gauges = [m for _, m in probe.gauges[g0:]]
     assert proc.alive
 
@@ -123,9 +122,8 @@ def test_set_rate_clumping_decimation_and_age(graph, probe):
     assert st.mean_clump_s == pytest.approx(7 * cfg.mean_gap_s, rel=0.02)
     assert st.jitter_p99_s < 1e-6                  # stamps come from the sensor clock, not the host
     assert np.all(offsets[:, 1:] - offsets[:, :-1] >= min(cfg.transfer_gaps_s) - 1e-7)
-    # arrivals over DDS keep up in real time: received sets per wall-clock second
-    arrived = sum(t_start <= t < t_end for t, _ in probe.gauges)
-    assert arrived / ((t_end - t_start) * 1e-9) == pytest.approx(416.0, rel=0.02)
+    # arrivals per wall-clock second: test_wall_clock_rate_and_age_on_a_quiet_machine (behind timing);
+    # beside two nice-10 burners the unprivileged driver streamed 395 sets per wall second
     seqs = np.array([m.sequence for m in gauges])
     assert np.all(np.diff(seqs) >= 1) and len(seqs) >= 0.99 * (seqs[-1] - seqs[0] + 1)
     assert not [m.flags for m in gauges if m.flags]
@@ -140,7 +138,7 @@ def test_set_rate_clumping_decimation_and_age(graph, probe):
     assert all(s in seq_of and dec.keeps(seq_of[s]) for s in inside)
     # age at the consumer: never younger than START -> 8th transfer (840 us minimum); no backlog (the
     # median under AGE_NO_BACKLOG_S; a few ms on a quiet machine, 23.5 ms beside two nice-10 burners:
-    # the wall-clock bound of 20 ms is test_wrench_age_on_a_quiet_machine, behind `timing`)
+    # the wall-clock bound of 20 ms is test_wall_clock_rate_and_age_on_a_quiet_machine, behind `timing`)
     age = np.array([t - stamp_to_ns(m.header.stamp) for t, m in wr]) * 1e-9
     assert age.min() > cfg.first_transfer_delay_s + sum(cfg.transfer_gaps_s)
     assert np.median(age) < AGE_NO_BACKLOG_S, np.median(age)
@@ -151,16 +149,20 @@ AGE_NO_BACKLOG_S = 0.25
 """A median wrench age above this [s] means wrenches queue up behind a backlog, not a slow wake-up."""
 
 
-@pytest.mark.timing      # wall-clock: on a loaded host the median age grows (23.5 ms beside two burners)
-def test_wrench_age_on_a_quiet_machine(graph, probe):
-    """On a quiet machine a wrench reaches its consumer within 20 ms (median over 3 s at 416 Hz): the
-    driver answers each clump of transfers as it completes."""
+@pytest.mark.timing      # wall-clock: a loaded host slows the stream (395 Hz) and ages the wrench (23.5 ms)
+def test_wall_clock_rate_and_age_on_a_quiet_machine(graph, probe):
+    """On a quiet machine the stream keeps the paper's 416 sets per wall-clock second (within 2 %) and a
+    wrench reaches its consumer within 20 ms (median over 3 s): the driver answers each clump of
+    transfers as it completes."""
     cfg = LordStreamConfig()
     probe.q, probe.truth = Q0, true_wrench(Q0)
     start_driver(graph, probe, input_timeout=1.0)
     probe.wait(lambda: len(probe.wrenches) > 0, 10, "first valid wrench (tare done)")
     w0, t_start = len(probe.wrenches), time.time_ns()
     probe.node.spin(until=lambda: time.time_ns() - t_start > 3.0e9, timeout=4.0)
+    t_end = time.time_ns()
+    arrived = sum(t_start <= t < t_end for t, _ in probe.gauges)
+    assert arrived / ((t_end - t_start) * 1e-9) == pytest.approx(416.0, rel=0.02)
     age = np.array([t - stamp_to_ns(m.header.stamp) for t, m in probe.wrenches[w0:]]) * 1e-9
     assert len(age) > 1000 and age.min() > cfg.first_transfer_delay_s + sum(cfg.transfer_gaps_s)
     assert np.median(age) < 0.02, np.median(age)
