@@ -171,22 +171,19 @@ def run(out, short: bool = False, domain_id: int | None = None, timeout: float =
             "recorder": recorder, "start_pose": start_pose, "actuator": actuator_commands(out / "bag", n_ns)}
 
 
-def actuator_commands(bag_dir, until_ns: int) -> dict[int, list[float]]:
-    """The recorded /actuator_command voltages U [V] by stamp [ns], stamped within the plant run."""
-    u = {}
-    for _topic, _t, m in bag.read(bag_dir, ["/actuator_command"]):
-        k = stamp_to_ns(m.header.stamp)
-        if 0 <= k <= until_ns:
-            u[k] = list(m.voltage)
-    return u
+def actuator_commands(bag_dir, until_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    """The recorded /actuator_command: (stamps [ns], voltages U [V], one row per command) stamped within
+    the plant run."""
+    a = bag.to_arrays(bag_dir, "/actuator_command")
+    stamps = a["header.stamp.sec"].astype(np.int64) * 1_000_000_000 + a["header.stamp.nanosec"].astype(np.int64)
+    keep = (stamps >= 0) & (stamps <= until_ns)
+    return stamps[keep], np.asarray(a["voltage"], dtype=float)[keep]
 
 
 def chatter(r: dict) -> dict:
     """Per joint, the share of amplifier commands at the +-U_max limit [-] and the std of U [V]: over
     the force task (from the force TaskSpec to the retreat) and over the whole run (issue 31)."""
-    u = r["actuator"]
-    keys = np.array(sorted(u), dtype=np.int64)
-    volts = np.array([u[k] for k in keys], dtype=float).reshape(len(keys), -1)
+    keys, volts = r["actuator"]
     limit = [d.amp_limit for d in puma560_drives()]
     t_force = min(s.t for s in r["steps"] if s.what == "task_force")
     t_motion = min(s.t for s in r["steps"] if s.what == "task_motion" and s.t > t_force)
