@@ -5,27 +5,32 @@
 The six-joint torque servo (``torque_servo.full_arm.arm_law``, 500 Hz) holds the arm's gravity
 torque on the flexible PUMA of sim_plant (``experiments.pfeffer1989.full_arm.run_arm``, U applied
 from t_k as in the lockstep graph), at the `fgraph up` start posture and at q_home, once per
-torque-sensor model: the robot data's (Pfeffer's joint-3 sensor on every joint: 12-bit ADC,
-0.18 N m hysteresis, 0.013 N m noise) and with one imperfection removed at a time.  Per joint: the
+torque-sensor model: the robot data's (each joint's sensor sized to its drive,
+``robot_models.sized_torque_sensors``: 12-bit ADC, 2 mV noise, hysteresis 0.29 % of full scale),
+Pfeffer's joint-3 sensor on every joint (the robot data before issue 31: 0.18 N m hysteresis,
+0.013 N m noise), and the sized sensors with one imperfection removed at a time.  Per joint: the
 share of periods with U at the +-10 V limit and the spread (std) of U after 0.4 s.  Never asserts.
 """
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
 import numpy as np
 
 from experiments.pfeffer1989 import full_arm as xa
 from robot_models import PUMA560_Q_TOOL_DOWN as Q_START
+from robot_models import TorqueSensorParams, puma560_drives, sized_torque_sensors
 from sim_plant.plant import Plant, PlantConfig
-from sim_plant.torque_sensor import TorqueSensorParams
 from torque_servo import full_arm as fa
 
 PERIOD = 0.002
-SENSORS = {"robot data": TorqueSensorParams(), "no ADC quantisation": TorqueSensorParams(adc_bits=0),
-           "no hysteresis": TorqueSensorParams(hysteresis=0.0), "no noise": TorqueSensorParams(noise_std=0.0),
-           "ideal": TorqueSensorParams.ideal()}
+SIZED = sized_torque_sensors(puma560_drives())
+SENSORS = {"robot data": SIZED, "joint 3's on all": TorqueSensorParams(),
+           "no ADC quantisation": [replace(s, adc_bits=0) for s in SIZED],
+           "no hysteresis": [replace(s, hysteresis=0.0) for s in SIZED],
+           "no noise": [replace(s, noise_std=0.0) for s in SIZED], "ideal": TorqueSensorParams.ideal()}
 
 
 def main(argv=None) -> int:

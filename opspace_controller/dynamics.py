@@ -127,6 +127,8 @@ class DynamicsCoefficientsLaw:
         self.frame, self.axes, self.s0 = frame, axes, float(s0)
         self.n, self.m = model.nv, len(axes)
         self.joint_names = [model.names[i] for i in range(1, model.njoints)]
+        self.contact_locked = np.array([x in robot.contact_locked_joints for x in self.joint_names])
+        """Per joint: the robot data asks for the locked-link torque compensator in contact."""
         self.pairs = pair_index(self.n)
         self._pairs_j = np.array([j for j, _ in self.pairs], dtype=int)
         self._pairs_k = np.array([k for _, k in self.pairs], dtype=int)

@@ -34,6 +34,7 @@ class OpspaceControllerNode(Node):
         dyn = make_dynamics(p.robot, p.control_frame, p.task_axes, p.singularity_threshold,
                             tip_offset=p.tool_tip_offset)
         self.names, self.n, self._latest = dyn.joint_names, dyn.n, None          # _latest: (s, q, qd)
+        self._locked = dyn.contact_locked & p.constrained_in_contact           # constrained flags in contact
         index = {x: i for i, x in enumerate(self.names)}
         self.servo, self.refuse = OpspaceServo(dyn, servo_config(p, self.n), gains(p)), Refusals(
             self.diagnostics, self.get_logger().warn)
@@ -83,7 +84,7 @@ class OpspaceControllerNode(Node):
         if o.phase == PHASE_FAULT:
             self.diagnostics.count("holds")
             self.get_logger().warn(f"holding: {o.hold_reason}", throttle_s=1.0)
-        self.out.command(s, o.tau, self.p.constrained_in_contact and o.phase in (PHASE_IMPACT, PHASE_FORCE))
+        self.out.command(s, o.tau, self._locked & (o.phase in (PHASE_IMPACT, PHASE_FORCE)))
         self.out.state(s, o, self.servo.force_reference, c, w_age, self.commands.strategy)
         self.loop.latency(src)                                       # joint state sent -> command out
 

@@ -40,7 +40,8 @@ class OpspaceOutputs:
         self.pub_state = node.create_publisher("force_graph_msgs/msg/OpspaceState", "opspace/state")
         self.names, self.held = list(names), None        # held: (s, tau, constrained) of the latest step
 
-    def command(self, s: int, tau, cons: bool) -> None:
+    def command(self, s: int, tau, cons) -> None:
+        """Publish gamma ``tau`` [N m] stamped ``s`` [ns] with ``cons``, one constrained flag per joint."""
         self.held = (s, tau, cons)
         self._command(s, tau, cons)
 
@@ -49,9 +50,9 @@ class OpspaceOutputs:
         if self.held is not None:
             self._command(s, self.held[1], self.held[2])
 
-    def _command(self, s: int, tau, cons: bool) -> None:
+    def _command(self, s: int, tau, cons) -> None:
         msg = self.pub.msg_type(name=self.names, torque=np.asarray(tau).tolist(),
-                                constrained=[bool(cons)] * len(self.names))
+                                constrained=[bool(c) for c in cons])
         ns_to_stamp(s, msg.header.stamp)
         self.pub.publish(msg)
 

@@ -53,6 +53,14 @@ PUMA560_JOINTS = tuple(f"joint{i}" for i in range(1, len(PUMA560_LINKS) + 1))
 #: Start posture of the force-control graph [rad]: qn with the wrist bent the other way, so the
 #: tool (tool0 z) points straight down at the contact plane.
 PUMA560_Q_TOOL_DOWN = np.array([0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0])
+#: Joints a tool-tip contact locks: wrist joints 4 and 5, whose axes cross the tool, so their link
+#: turns only by moving the tip sideways.  While the tip sticks (friction below its sliding speed,
+#: mu F_n / v_eps = 150 N s/m at 10 N) that adds ~(0.16 m)^2 x 150 = 3.8 N m s/rad of link damping
+#: to a link of 1e-4..3e-3 kg m^2 and 0.3 N m s/rad: the free-link design is unstable on eq (19)
+#: from 3 x its link damping on; the locked-link design (eq 21) is stable on the whole range.  Joint 6
+#: turns about the tool axis; joints 1-3 move the arm (a slide).  opspace_controller sets their
+#: JointTorqueCommand.constrained flags in contact when ``constrained_in_contact`` (issue 31).
+PUMA560_CONTACT_LOCKED = ("joint4", "joint5")
 
 
 def puma560(with_motor_inertia: bool = True) -> RobotModel:
@@ -67,4 +75,4 @@ def puma560(with_motor_inertia: bool = True) -> RobotModel:
     drive = DriveData(**{k: v.copy() for k, v in vars(PUMA560_DRIVE).items()})
     if with_motor_inertia:
         model.armature = drive.armature()
-    return RobotModel("puma560", model, drive, "ee", PUMA560_QN.copy())
+    return RobotModel("puma560", model, drive, "ee", PUMA560_QN.copy(), PUMA560_CONTACT_LOCKED)

@@ -5,7 +5,7 @@ bundles it with the motor-side quantities a PUMA-style drive adds.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -62,6 +62,9 @@ class RobotModel:
     """Name of the end-effector (last DH / flange) frame in ``model``."""
     q_home: np.ndarray = field(default=None)
     """A nominal, non-singular configuration [rad]."""
+    contact_locked_joints: tuple = ()
+    """Joints whose torque loop runs the locked-link (constrained) compensator while the tool is in
+    contact (Pfeffer et al. 1989 eq. (23)); the others keep the free-link one."""
 
     @property
     def nq(self) -> int:
@@ -79,5 +82,4 @@ class RobotModel:
         """Copy whose ``model.armature`` is J_m N^2 (on) or zero (off)."""
         m = self.model.copy()
         m.armature = self.drive.armature() if on else np.zeros(m.nv)
-        return RobotModel(self.name, m, self.drive, self.ee_frame,
-                          None if self.q_home is None else self.q_home.copy())
+        return replace(self, model=m, q_home=None if self.q_home is None else self.q_home.copy())

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
-from robot_models import RobotModel, puma560
+from robot_models import RobotModel, puma560, sized_torque_sensors
 from sim_plant.contact import ContactEnvironment
 from sim_plant.encoder import quantise_angle
 from sim_plant.integrator import ArmCore
@@ -95,7 +95,8 @@ class PlantConfig:
     rigid: bool = False
     """True: infinitely stiff shafts (rotor inertia becomes armature J_m N^2)."""
     sensors: list | TorqueSensorParams | None = None
-    """TorqueSensorParams per joint, or one for all; None -> defaults."""
+    """TorqueSensorParams per joint, or one for all; None -> each sized to its drive
+    (``robot_models.sized_torque_sensors``; Table II for a Pfeffer joint-3 drive)."""
     tool: ToolParams = field(default_factory=ToolParams)
     """Tool beyond the wrist force sensor (Volpe & Khosla m_e, l_e)."""
     contact: ContactEnvironment = field(default_factory=ContactEnvironment)
@@ -177,7 +178,7 @@ class Plant:
             raise ValueError(f"need {nv} JointDrive entries, got {len(drives)}")
         sensors = cfg.sensors
         if sensors is None:
-            sensors = TorqueSensorParams()
+            sensors = sized_torque_sensors(drives)
         if isinstance(sensors, TorqueSensorParams):
             sensors = [sensors] * nv
         if len(sensors) != nv:

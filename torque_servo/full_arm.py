@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from robot_models import PUMA560_QN, TorqueSensorParams, ToolParams, puma560, puma560_drives, with_tool
+from robot_models import PUMA560_QN, ToolParams, puma560, puma560_drives, sized_torque_sensors, with_tool
 from torque_servo.actuator_model import ActuatorParams
 from torque_servo.design import (PAPER_DELAY, DesignResult, DesignSpec, closed_loop_poles, design_compensator,
                                  discrete_plant, format_loop_report, loop_margins)
@@ -30,8 +30,6 @@ from torque_servo.presets import REDESIGN_SPECS, paper_config, redesigned_config
 from torque_servo.servo_law import ServoConfig, TorqueServoLaw, validate_vector
 
 N_JOINTS = 6
-SENSOR_GAIN = TorqueSensorParams().gain
-"""g_s [V/(N.m)] of every joint torque sensor (Table II, robot data)."""
 
 FRICTION_COMP_FRACTION = 0.85
 """Coulomb compensation per joint as a fraction of that joint's Coulomb level [-] (the rig's
@@ -42,6 +40,13 @@ redesign uses 0.02 / 0.0239 = 85 % for joint 3): deliberately under-compensated.
 def puma_drives() -> list:
     """The six ``JointDrive`` of the PUMA 560 (robot data)."""
     return puma560_drives()
+
+
+def sensor_gains(drives=None) -> np.ndarray:
+    """g_s [V/(N.m)] of each joint's torque sensor, sized to its drive (robot data,
+    ``robot_models.sensors``): 0.136 0.079 0.159 0.470 0.497 0.466 for the PUMA."""
+    drives = drives if drives is not None else puma_drives()
+    return np.array([s.gain for s in sized_torque_sensors(drives)])
 
 
 def plant_model():
@@ -143,9 +148,9 @@ def free_mode(drive, link_inertia: float) -> tuple[float, float]:
     return float(wn), float(-pair.real / wn)
 
 
-def joint_actuator_params(drive, link_inertia: float, sensor_gain: float = SENSOR_GAIN) -> ActuatorParams:
-    """``ActuatorParams`` of one joint: gains and drive data of ``drive`` (a JointDrive), link
-    inertia I_3 -> ``link_inertia`` [kg.m^2], f_3 -> link viscous f_l; the eq (20) fit
+def joint_actuator_params(drive, link_inertia: float, sensor_gain: float) -> ActuatorParams:
+    """``ActuatorParams`` of one joint: gains and drive data of ``drive`` (a JointDrive), its sensor's
+    gain ``sensor_gain`` [V/(N.m)], link inertia I_3 -> ``link_inertia`` [kg.m^2], f_3 -> link viscous f_l; the eq (20) fit
     (omega_free, zeta_free) from ``free_mode``; eq (21) damping zeta_c = f_m / (2 sqrt(k_s I_m))."""
     wn, zeta = free_mode(drive, link_inertia)
     return ActuatorParams(
@@ -156,25 +161,33 @@ def joint_actuator_params(drive, link_inertia: float, sensor_gain: float = SENSO
 
 
 # --------------------------------------------------------------------------- design
-def _full(omega_n: float, aux: float) -> tuple[str, float, float]:
-    return ("full", omega_n, aux)
+def _simplified(omega_n: float, aux: float) -> tuple[str, float, float, float | None]:
+    return ("simplified", omega_n, aux, None)
+
+
+def _full(omega_n: float, aux: float, zeta: float = 0.7) -> tuple[str, float, float, float | None]:
+    return ("full", omega_n, aux, zeta)
 
 
 ARM_DESIGN = {
-    500.0: (("simplified", 300.0, 0.2), ("simplified", 300.0, 0.2), ("simplified", 300.0, 0.2),
-            _full(400.0, 0.2), _full(400.0, 0.2), _full(400.0, 0.2)),
-    1000.0: (("simplified", 400.0, 0.3), ("simplified", 400.0, 0.3), ("simplified", 400.0, 0.3),
+    500.0: (_simplified(300.0, 0.2), _simplified(300.0, 0.2), _simplified(300.0, 0.2),
+            _full(400.0, 0.2), _full(400.0, 0.2), _full(150.0, 0.05, 1.0)),
+    1000.0: (_simplified(400.0, 0.3), _simplified(400.0, 0.3), _simplified(400.0, 0.3),
              _full(300.0, 0.4), _full(300.0, 0.4), _full(300.0, 0.4)),
 }
-"""Free-link design choice per rate [Hz] and joint: (model, omega_n [rad/s], aux pole [-]).
+"""Free-link design choice per rate [Hz] and joint: (model, omega_n [rad/s], aux pole [-], zeta [-]).
 
-Joints 1-3 (link inertia 0.5..3 kg.m^2, of the order of N^2 I_m): the rig's redesign targets on the second-order
-eq (20) fit (zeta 0.6 at 500 Hz, 0.75 at 1 kHz). Wrist joints 4-6: the link inertia (1e-4..3e-3
-kg.m^2) is so small that the link-side zero f_l / I (120..1400 rad/s) sits inside the loop band
-and eq (20) is no longer a usable model (a design on it is unstable on eq (19)); they are designed
-on the full eq (19) model with zeta 0.7 and one closed-loop pole on that zero. Chosen from a grid
-of omega_n in {150, 200, 300, 400} and aux in {0.2, 0.4} for the best worst-case margins over the
-inertia range (see README)."""
+Joints 1-3 (link inertia 0.5..3 kg.m^2, of the order of N^2 I_m): the rig's redesign targets on the
+second-order eq (20) fit (zeta 0.6 at 500 Hz, 0.75 at 1 kHz). Wrist joints 4-6: the link inertia
+(1e-4..3e-3 kg.m^2) is so small that the link-side zero f_l / I (120..1400 rad/s) sits inside the
+loop band and eq (20) is no longer a usable model (a design on it is unstable on eq (19)); they are
+designed on the full eq (19) model with one closed-loop pole on that zero. Chosen from a grid of
+omega_n in {150, 200, 300, 400} and aux in {0.2, 0.4} at zeta 0.7 for the best worst-case margins
+over the inertia range (see README).  Joint 6 at 500 Hz was chosen again once each sensor was sized
+to its joint (issue 31): with its 0.06 N m hysteresis the old (400, 0.2, 0.7) design (PM 20 deg,
+M_s 2.97) limit-cycles, 2.2 % of the periods at +-10 V and U std 5.4 V holding the arm
+(``bench/wrist_chatter.py``); the grid widened by aux 0.05 and zeta 1.0 gives the best worst-case
+M_s at (150, 0.05, 1.0): M_s 1.65, PM 48 deg, no saturation, U std 1.2 V."""
 
 CONSTRAINED_SPECS = {500.0: DesignSpec(omega_n=300.0, zeta=0.9, aux_pole=0.2),
                      1000.0: DesignSpec(omega_n=400.0, zeta=0.9, aux_pole=0.3)}
@@ -187,11 +200,11 @@ def free_spec(rate_hz: float, joint: int, params: ActuatorParams) -> DesignSpec:
         raise ValueError(f"no PUMA design for {rate_hz} Hz (have {sorted(ARM_DESIGN)})")
     if not 0 <= joint < N_JOINTS:
         raise ValueError(f"joint index must be in 0..{N_JOINTS - 1}, got {joint}")
-    model, wn, aux = ARM_DESIGN[rate_hz][joint]
+    model, wn, aux, zeta = ARM_DESIGN[rate_hz][joint]
     if model == "simplified":
         return replace(REDESIGN_SPECS[rate_hz][0], omega_n=wn, aux_pole=aux)
     z_zero = float(np.exp(-params.f_3 / params.I_3 / rate_hz))  # eq (19) zero at -f_3 / I_3
-    return DesignSpec(omega_n=wn, zeta=0.7, aux_pole=aux, model="full", extra_poles=(z_zero,))
+    return DesignSpec(omega_n=wn, zeta=zeta, aux_pole=aux, model="full", extra_poles=(z_zero,))
 
 
 @dataclass(frozen=True)
@@ -219,8 +232,8 @@ def design_arm(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, inertia=Non
         inertia = link_inertias(plant_model(), home_configuration())[0]
     inertia = validate_vector(inertia, len(drives), "inertia")
     out = []
-    for j, (d, i_j) in enumerate(zip(drives, inertia)):
-        p = joint_actuator_params(d, float(i_j))
+    for j, (d, i_j, g_s) in enumerate(zip(drives, inertia, sensor_gains(drives))):
+        p = joint_actuator_params(d, float(i_j), float(g_s))
         out.append(JointDesign(
             j, p, design_compensator(p, "free", rate_hz, delay_s, free_spec(rate_hz, j, p)),
             design_compensator(p, "constrained", rate_hz, delay_s, CONSTRAINED_SPECS[rate_hz]),
@@ -271,7 +284,7 @@ def check_arm_design(designs: list[JointDesign], inertia: InertiaRange, drives=N
         j, T = d.joint, d.free.period_s
         rate = 1.0 / T
         for label, i_j in (("low", inertia.low[j]), ("nominal", inertia.nominal[j]), ("high", inertia.high[j])):
-            p = joint_actuator_params(drives[j], float(i_j))
+            p = joint_actuator_params(drives[j], float(i_j), d.params.g_s)
             plant = discrete_plant(p, "free", T, d.free.delay_s, "full")
             m = loop_margins(plant, d.free.coeffs, T)
             rows.append(RobustnessRow(j, rate, label, float(i_j), float(np.max(np.abs(

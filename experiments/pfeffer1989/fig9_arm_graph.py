@@ -43,7 +43,7 @@ from experiments.pfeffer1989.full_arm import (FIG9_AMPLITUDES_NM, ArmTrace, LawF
                                              home_configuration, make_plant, square_wave_run)
 from experiments.pfeffer1989.rig import PAPER_FIG9
 from robot_models import PUMA560_JOINTS
-from torque_servo.full_arm import SENSOR_GAIN
+from torque_servo.full_arm import sensor_gains
 
 ROOT = REPO
 JOINT = 2
@@ -92,14 +92,14 @@ class ArmCollector:
         self.meas, self.cmd, self.u, self.q = {}, {}, {}, {}
         order = {n: i for i, n in enumerate(PUMA560_JOINTS)}
 
-        def on(store, field, scale=1.0):
+        def on(store, field, scale=None):
             def cb(m):
                 v = np.empty(len(order))
                 v[[order[n] for n in m.name]] = np.asarray(getattr(m, field), dtype=float)
-                store[stamp_to_ns(m.header.stamp)] = v / scale if scale != 1.0 else v
+                store[stamp_to_ns(m.header.stamp)] = v / scale if scale is not None else v
             return cb
         probe.create_subscription("force_graph_msgs/msg/TorqueSensorVoltages", "joint_torque_sensors/raw",
-                                  on(self.meas, "voltage", SENSOR_GAIN), qos.DEFAULT)
+                                  on(self.meas, "voltage", sensor_gains()), qos.DEFAULT)
         probe.create_subscription("force_graph_msgs/msg/JointTorqueCommand", "joint_torque_command",
                                   on(self.cmd, "torque"), qos.DEFAULT)
         probe.create_subscription("force_graph_msgs/msg/ActuatorCommand", "actuator_command",

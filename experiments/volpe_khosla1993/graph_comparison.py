@@ -40,7 +40,11 @@ CASES = {
 }
 IMPACT_CASES = ("hybrid PI (Khatib)", "P K_fp=0.5", "I K_fi=22.5", "impedance s.s.", "impact -> I")
 QUICK = ("P K_fp=0.5", "I K_fi=22.5", "impact -> I")
-"""--quick: tracking for P and I (2.2 s), impact for P, I and impact control (1.0 s)."""
+"""--quick: tracking for P and I (2.2 s), impact for P, I and impact control (QUICK_IMPACT_S)."""
+QUICK_IMPACT_S = 1.5
+"""Plant time of a --quick impact run [s]: the last of the settling swing (11 N at 0.8-0.9 s after the
+contact) is over by 1.0 s, so the mean of 0.8 s on measures the settled error (a 1.0 s run measured that
+swing: -0.53 N of final error with the joint sensors sized to their joints, -0.09 N before)."""
 TRACK_S, IMPACT_S = 5.5, 1.4
 
 
@@ -56,7 +60,7 @@ def run_case(name: str, scenario: str, duration: float, seed: int = 0, domain_id
 def run_all(quick: bool = False, seed: int = 0, domain_id=None) -> dict:
     track = QUICK[:2] if quick else tuple(CASES)
     imp = QUICK if quick else IMPACT_CASES
-    t_track, t_imp = (2.2, 1.0) if quick else (TRACK_S, IMPACT_S)
+    t_track, t_imp = (2.2, QUICK_IMPACT_S) if quick else (TRACK_S, IMPACT_S)
     res = {"tracking": {}, "impact": {}, "traces": {}}
     jobs = [("tracking", n, t_track) for n in track] + [("impact", n, t_imp) for n in imp]
     with progress.Bar(total=sum(d for *_, d in jobs), desc="volpe-khosla graph", unit="s plant", precision=1) as bar:

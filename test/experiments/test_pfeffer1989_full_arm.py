@@ -47,3 +47,19 @@ def test_fig10_on_the_arm_joint3_beats_the_paper_and_the_open_loop(law500):
     without, _ = xa.tracking_run(2, None, 0.002, cycles=2)
     assert with_tf.peak_error < xa.PAPER_FIG10_ERROR
     assert with_tf.peak_error < 0.5 * without.peak_error
+
+
+def test_holding_the_arm_no_wrist_loop_chatters():
+    """Issue 31: each joint's sensor sized to its joint (robot data) and joint 6 redesigned, the servo holds
+    the arm's gravity torque at the graph's start posture with no joint at +-10 V after 0.4 s and joint 6's U
+    std 1.2 V.  With Pfeffer's joint-3 sensor on every joint (the old robot data) joint 6 runs bang-bang
+    (29 % of the periods at the limit, U std 7.3 V; bench/wrist_chatter.py)."""
+    from robot_models import PUMA560_Q_TOOL_DOWN
+    from sim_plant.plant import Plant, PlantConfig
+    q0 = np.asarray(PUMA560_Q_TOOL_DOWN, dtype=float)
+    tr = xa.run_arm(Plant(PlantConfig(seed=0)), q0, 600, 0.002, fa.arm_law(500.0),
+                    lambda k, q, g: (g, q0), actuation_offset_s=0.0)
+    u = tr.u[200:]
+    assert np.max(np.abs(u)) < 9.99
+    assert u[:, 5].std() < 2.5 and np.all(u[:, 3:5].std(axis=0) < 1.5)
+    assert np.all(np.abs(tr.tau_meas - tr.tau_cmd)[200:, 3:].std(axis=0) < 0.03)    # N m

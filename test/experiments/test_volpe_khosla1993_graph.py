@@ -18,7 +18,7 @@ def runs(module_domain_id):
     out = {}
     for key, (name, scenario, dur) in {"P": ("P K_fp=0.5", "tracking", 2.2), "I": ("I K_fi=22.5", "tracking", 2.2),
                                        "PD": ("PD filt K_fd=0.3", "tracking", 2.2),
-                                       "impact": ("impact -> I", "impact", 1.0)}.items():
+                                       "impact": ("impact -> I", "impact", gc.QUICK_IMPACT_S)}.items():
         out[key] = gc.run_case(name, scenario, dur, domain_id=module_domain_id)
     return out
 

@@ -15,7 +15,7 @@ from force_graph import qos
 from force_graph.clock import ns_to_stamp, stamp_to_ns
 from force_graph.launch import node_argv, run_fgraph
 from force_graph.node import Node
-from robot_models import PUMA560_JOINTS, puma560
+from robot_models import PUMA560_JOINTS, puma560, sized_torque_sensors
 from robot_models.wrist_frames import WristFrames
 from sim_plant import Plant, PlantConfig
 from sim_plant.tool import ToolParams
@@ -24,6 +24,8 @@ from fixtures.graph_probe import diagnostics as _diagnostics
 
 PERIOD_NS = 2_000_000
 NAMES = list(PUMA560_JOINTS)
+GAINS = np.array([x.gain for x in sized_torque_sensors(puma560_drives())])
+"""g_s [V/(N m)] of each joint's torque sensor (robot data: sized to the joint)."""
 N_GC, N_ANSWERS = 50, 110          # gravity-compensated periods, then zero / bad volts
 
 
@@ -146,7 +148,7 @@ def test_lockstep_protocol_gravity_bad_commands_timeouts_and_repeatability(graph
     for st in a.states[::10]:
         m = raw[stamp_to_ns(st.header.stamp)]
         assert m.name == NAMES
-        np.testing.assert_allclose(m.voltage, 0.159 * np.array(st.effort), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(m.voltage, GAINS * np.array(st.effort), rtol=1e-12, atol=1e-15)
     w = a.wrench[0]
     assert w.header.frame_id == "ft_sensor" and stamp_to_ns(w.header.stamp) == 0
     f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])

@@ -96,3 +96,11 @@ def test_bad_input_is_refused(puma):
         DynamicsCoefficientsLaw(puma560(), frame="nowhere")
     with pytest.raises(ValueError):
         DynamicsCoefficientsLaw(planar_2link(), frame="ee", axes=(0, 1, 2, 3), tool=None)
+
+
+def test_the_joints_a_tip_contact_locks_come_from_the_robot_data():
+    """Issue 31: constrained_in_contact flags the PUMA's wrist joints 4 and 5 only; planar arms none."""
+    from opspace_controller.coeff_msg import make_dynamics
+    assert make_dynamics("puma560", "tool0", range(6), 0.02).contact_locked.tolist() == [
+        False, False, False, True, True, False]
+    assert not make_dynamics("planar_2link", "ee", (0, 1), 0.02).contact_locked.any()

@@ -4,6 +4,7 @@ torque, Fig 10 tracking with torque feedback beats the paper's 14 % and the open
 import numpy as np
 import pytest
 
+from robot_models import TorqueSensorParams
 from torque_servo import full_arm as fa
 from torque_servo.servo_law import TorqueServoLaw
 
@@ -27,7 +28,7 @@ def test_free_mode_of_joint3_matches_the_paper_fit():
     wn, zeta = fa.free_mode(drive, 0.336)
     assert wn == pytest.approx(258.0, rel=0.01)          # eq (22) denominator: 258.0 rad/s
     assert 0.05 < zeta < 0.12                             # eq (19) alone: 0.06; the paper's fit: 0.1
-    p = fa.joint_actuator_params(drive, 0.336)
+    p = fa.joint_actuator_params(drive, 0.336, TorqueSensorParams().gain)
     assert p.zeta_constrained == pytest.approx(0.1, abs=2e-3)
     with pytest.raises(ValueError):
         fa.free_mode(drive, float("nan"))
