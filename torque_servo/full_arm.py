@@ -150,8 +150,9 @@ def free_mode(drive, link_inertia: float) -> tuple[float, float]:
 
 def joint_actuator_params(drive, link_inertia: float, sensor_gain: float) -> ActuatorParams:
     """``ActuatorParams`` of one joint: gains and drive data of ``drive`` (a JointDrive), its sensor's
-    gain ``sensor_gain`` [V/(N.m)], link inertia I_3 -> ``link_inertia`` [kg.m^2], f_3 -> link viscous f_l; the eq (20) fit
-    (omega_free, zeta_free) from ``free_mode``; eq (21) damping zeta_c = f_m / (2 sqrt(k_s I_m))."""
+    gain ``sensor_gain`` [V/(N.m)], link inertia I_3 -> ``link_inertia`` [kg.m^2], f_3 -> link viscous
+    f_l; the eq (20) fit (omega_free, zeta_free) from ``free_mode``; eq (21) damping
+    zeta_c = f_m / (2 sqrt(k_s I_m))."""
     wn, zeta = free_mode(drive, link_inertia)
     return ActuatorParams(
         g_a=drive.amp_gain, g_s=sensor_gain, k_m=drive.torque_constant, I_m=drive.motor_inertia,
