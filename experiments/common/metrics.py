@@ -6,6 +6,8 @@ Definitions (also in docs/glossary.md):
   commanded swing), settling time (10 % of the settled swing) -- of the settled square-wave response;
 - response ratio: settled response swing / commanded swing [-];
 - tracking peak / RMS error relative to the commanded amplitude [-];
+- 10-90 % rise of a sampled step (``rise_time``): the 10 % and 90 % crossings interpolated linearly
+  between samples, so a 200 Hz record resolves a rise finer than its 5 ms period;
 - saturation share: the share of a joint's amplifier commands at its limit (|U| >= (1 - 1e-3) U_max)
   [-], beside the command's standard deviation [V] -- how much of the time a loop runs bang-bang.
 """
@@ -21,6 +23,24 @@ fraction of the commanded swing [-] (our measurable definition of the Fig 9(a) t
 
 SATURATED = 1e-3
 """A command within this fraction of its limit counts as saturated [-]."""
+
+
+def _crossing(t: np.ndarray, a: np.ndarray, level: float) -> float:
+    """Time [s] at which ``a`` first reaches ``level``, interpolated linearly between samples."""
+    i = int(np.argmax(a >= level))
+    if i == 0:
+        return float(t[0])
+    return float(t[i - 1] + (level - a[i - 1]) / (a[i] - a[i - 1]) * (t[i] - t[i - 1]))
+
+
+def rise_time(t, y, y0: float, y1: float) -> float:
+    """10-90 % rise time [s] of samples ``y`` at times ``t`` [s] stepping from y0 to y1 (crossings
+    interpolated, module docstring); nan if 90 % is never reached."""
+    t = np.asarray(t, dtype=float)
+    a = (np.asarray(y, dtype=float) - y0) / (y1 - y0)
+    if not np.any(a >= 0.9):
+        return float("nan")
+    return _crossing(t, a, 0.9) - _crossing(t, a, 0.1)
 
 
 def saturation(u: np.ndarray, limit) -> tuple[np.ndarray, np.ndarray]:

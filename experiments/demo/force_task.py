@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from experiments.common.metrics import saturation
+from experiments.common.metrics import rise_time, saturation
 from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.graph_run import PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
 from force_graph import dds_config
@@ -43,8 +43,10 @@ PERIOD = 0.002
 GAP = 0.005
 """The surface lies this far below the tool tip at the start posture [m]."""
 CONTROLLER_PARAMS = {"use_sim_time": True, "mode": "lockstep", "rate": 200.0, "coefficients_rate": 100.0,
-                     "lockstep_wait": 10.0, "scheduled_commands": True}
-"""opspace_controller's parameters in the demo (a replay of its bag into a fresh controller uses the same)."""
+                     "lockstep_wait": 10.0, "scheduled_commands": True, "blend_time": 0.0}
+"""opspace_controller's parameters in the demo (a replay of its bag into a fresh controller uses the same).
+``blend_time`` 0: a force command is the paper's step, applied at its stamp (the node's default blends it
+in over 0.1 s, which alone makes a 10-90 % rise of ~70 ms)."""
 COMMAND_LEAD_S = 0.5
 """A command is published this much plant time before its stamp [s]: the controller schedules it and
 applies it exactly at the stamp.  One that arrives after the controller passed its stamp is applied on
@@ -223,12 +225,10 @@ def summarize(r: dict) -> dict:
     slide = r["phases"]["slide, hold -10 N"]
     x_goal = r["start_pose"][0][0] + 0.07
     sel = (t >= slide[1] - 0.3) & (t < slide[1])
-    rise = None
     t_on = next(s.t for s in r["steps"] if s.what == "force" and s.fz == -20.0)
-    after = (t >= t_on) & (fz <= -10.0 - 0.9 * 10.0)
-    if after.any():
-        lo = t[(t >= t_on) & (fz <= -10.0 - 0.1 * 10.0)]
-        rise = float(t[after][0] - lo[0]) if lo.size else None
+    on = t >= t_on
+    rise = rise_time(t[on], fz[on], -10.0, -20.0) if on.any() else float("nan")
+    rise = None if np.isnan(rise) else rise
     return {"phases": phases, "bounces_after_first_contact": losses, "contact_transitions": bounces,
             "slide_x_error_m": float(abs(x[sel].mean() - x_goal)) if sel.any() else None,
             "force_step_rise_s": rise, "wall_s": r["wall_s"], "plant_s": r["duration"],
@@ -282,8 +282,7 @@ def verdicts(s: dict) -> list[tuple[str, str, str, str]]:
     return [
         ("force step -10 -> -20 N, 10-90 % rise", f"< {PAPER['force_rise_s'] * 1e3:.0f} ms",
          f"{rise * 1e3:.1f} ms" if rise else "not reached",
-         "meets" if rise is not None and rise < PAPER["force_rise_s"] else
-         "misses: a new force command is blended in over blend_time (0.1 s by default)"),
+         "meets" if rise is not None and rise < PAPER["force_rise_s"] else "misses"),
         ("steady force error, worst phase", f"< {PAPER['steady_error']:.0%}",
          f"{worst:.1%}" if worst is not None else "-",
          "meets" if worst is not None and worst < PAPER["steady_error"] else "misses"),

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.common.metrics import json_safe
+from experiments.common.metrics import json_safe, rise_time
 
 PAPER = {"servo_rate_hz": 200.0, "dynamics_rate_hz": 100.0, "force_rise_s": 0.02, "force_steady_error": 0.12,
          "impact_speed_m_s": 4.0 * 0.0254}
@@ -14,14 +14,6 @@ PAPER = {"servo_rate_hz": 200.0, "dynamics_rate_hz": 100.0, "force_rise_s": 0.02
 steady force error < 12 %; bounce-free impact up to 4.0 in/s."""
 TARGETS = {"force_rise_s": 0.02, "force_steady_error": 0.02}
 """Our targets (issue 11): rise < 0.02 s, steady error < 2 %."""
-
-
-def rise_time(t: np.ndarray, y: np.ndarray, y0: float, y1: float) -> float:
-    """10-90 % rise time [s] of y from y0 to y1 (nan if 90 % is never reached)."""
-    a = (np.asarray(y) - y0) / (y1 - y0)
-    if not np.any(a >= 0.9):
-        return float("nan")
-    return float(t[np.argmax(a >= 0.9)] - t[np.argmax(a >= 0.1)])
 
 
 def square_wave_metrics(t, f, levels, t0: float, half: float, first: float) -> dict:

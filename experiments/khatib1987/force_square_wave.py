@@ -19,7 +19,11 @@ from experiments.common.output import add_out_argument, out_dir
 from experiments.khatib1987.common import PAPER, TARGETS, plt, square_wave_metrics, write
 from experiments.khatib1987.graph_run import Q_PRESS
 
-LEVELS, HALF, T_SETTLE, F0 = (-20.0, -10.0), 0.25, 0.5, -15.0
+LEVELS, HALF, F0 = (-20.0, -10.0), 0.25, -15.0
+T_SETTLE = 1.0
+"""The square wave starts here [s]: the tool touches at 0.3 s, and its impact swing (to -23 N) is over
+0.5 s later, so the first step starts from a settled -15 N press.  From 0.5 s it started 0.2 s after the
+touch, with the force still swinging back (0.04 s rise against 0.02 s for every later step)."""
 CONTROLLER = {"blend_time": 0.0}
 """A step is what the experiment commands: no reference blending."""
 

@@ -37,14 +37,13 @@ def test_impact_transition_keeps_contact():
 
 def test_force_square_wave_in_process():
     _, m = force_square_wave.in_process(4)
-    assert m["rise_max_s"] <= 0.0205 and m["steady_error_max"] < 0.03, m
+    assert m["rise_max_s"] < PAPER["force_rise_s"] and m["steady_error_max"] < 0.03, m     # 18.2 ms
 
 
 def test_force_square_wave_through_the_whole_graph(domain_id):
     r, m = force_square_wave.graph(3, domain_id=domain_id)
-    # the first transition still carries the contact transient (force control starts at 0.2 s): its
-    # rise is reported, the later ones are held to the paper's 0.02 s (+ one 2 ms plant sample)
-    assert max(m["rise_s"][1:]) <= 0.022 and m["steady_error_max"] < PAPER["force_steady_error"], m
+    # every step from a settled press, the first included, rises within the paper's 0.02 s (19.2-19.8 ms)
+    assert m["rise_max_s"] < PAPER["force_rise_s"] and m["steady_error_max"] < PAPER["force_steady_error"], m
     assert r.contact_plant[r.t_plant > 0.3].all()                             # pressed all along
     assert not r.holding[r.t > 0.3].any()
 
