@@ -21,7 +21,8 @@ Builders
 """
 from robot_models.robot_model import RobotModel, DriveData
 from robot_models.dh import DHLink, build_dh_model
-from robot_models.puma560 import puma560, PUMA560_JOINTS, PUMA560_LINKS, PUMA560_QN, PUMA560_Q_TOOL_DOWN
+from robot_models.puma560 import (puma560, PUMA560_CONTACT_LOCKED, PUMA560_JOINTS, PUMA560_LINKS, PUMA560_QN,
+                                  PUMA560_Q_TOOL_DOWN)
 from robot_models.planar import planar_2link, planar_3link
 from robot_models.urdf import load_urdf
 from robot_models.drives import JointDrive, pfeffer_joint3, puma560_drives
@@ -30,7 +31,7 @@ from robot_models.tool import ToolParams, with_tool
 
 __all__ = [
     "RobotModel", "DriveData", "DHLink", "build_dh_model", "puma560",
-    "PUMA560_JOINTS", "PUMA560_LINKS", "PUMA560_QN", "PUMA560_Q_TOOL_DOWN", "planar_2link", "planar_3link", "load_urdf",
+    "PUMA560_CONTACT_LOCKED", "PUMA560_JOINTS", "PUMA560_LINKS", "PUMA560_QN", "PUMA560_Q_TOOL_DOWN", "planar_2link", "planar_3link", "load_urdf",
     "JointDrive",
     "pfeffer_joint3", "puma560_drives", "TorqueSensorParams", "FULL_SCALE_OF_PEAK", "peak_torque",
     "sized_torque_sensors", "ToolParams", "with_tool",

@@ -357,6 +357,20 @@ def design_compensator(
     )
 
 
+def feedforward_only(params: ActuatorParams | None = None, case: str = "constrained", rate_hz: float = 500.0,
+                     delay_s: float = 0.0) -> DesignResult:
+    """No torque feedback for ``case``: C(z) = 0, so the servo's static feed-forward and Coulomb
+    compensation alone drive the joint; the loop's poles are the plant's own (eq (21)/(22) form)."""
+    params = params or ActuatorParams()
+    if not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
+    period = 1.0 / rate_hz
+    plant = discrete_plant(params, case, period, delay_s, "simplified")
+    coeffs = CompensatorCoeffs(num=(0.0,), den=(1.0,), gain=1.0, name=f"feedforward-{case}")
+    return DesignResult(case=case, period_s=period, delay_s=delay_s, coeffs=coeffs, plant_z=plant,
+                        poles=closed_loop_poles(plant, coeffs), margins=loop_margins(plant, coeffs, period))
+
+
 def format_loop_report(title: str, plant_z, comp: CompensatorCoeffs, period_s: float) -> str:
     """Closed-loop poles (|z|, equivalent s-plane omega_n and zeta) and margins as text."""
     poles = closed_loop_poles(plant_z, comp)

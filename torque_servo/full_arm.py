@@ -22,10 +22,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from robot_models import PUMA560_QN, ToolParams, puma560, puma560_drives, sized_torque_sensors, with_tool
+from robot_models import (PUMA560_CONTACT_LOCKED, PUMA560_JOINTS, PUMA560_QN, ToolParams, puma560, puma560_drives,
+                          sized_torque_sensors, with_tool)
 from torque_servo.actuator_model import ActuatorParams
 from torque_servo.design import (PAPER_DELAY, DesignResult, DesignSpec, closed_loop_poles, design_compensator,
-                                 discrete_plant, format_loop_report, loop_margins)
+                                 discrete_plant, feedforward_only, format_loop_report, loop_margins)
 from torque_servo.presets import REDESIGN_SPECS, paper_config, redesigned_config
 from torque_servo.servo_law import ServoConfig, TorqueServoLaw, validate_vector
 
@@ -190,6 +191,14 @@ M_s 2.97) limit-cycles, 2.2 % of the periods at +-10 V and U std 5.4 V holding t
 (``bench/wrist_chatter.py``); the grid widened by aux 0.05 and zeta 1.0 gives the best worst-case
 M_s at (150, 0.05, 1.0): M_s 1.65, PM 48 deg, no saturation, U std 1.2 V."""
 
+CONTACT_LOCKED = tuple(j for j, name in enumerate(PUMA560_JOINTS) if name in PUMA560_CONTACT_LOCKED)
+"""Joints (0-based) a tool-tip contact locks (robot data: PUMA joints 4, 5).  Their constrained
+compensator is C(z) = 0, feed-forward and Coulomb compensation only (``design.feedforward_only``).  On
+their 1e-4..3e-3 kg.m^2 link the eq (21) design is stable on the whole range of link damping the tip's
+stick friction adds (1 to 30 x f_l) but slow (a closed-loop pole at |z| 0.96), and the outer force loop
+then oscillates at 16 Hz (std 2.9 N at -20 N, in process); with no torque feedback a locked link holds the
+commanded torque up to the motor friction, and the F/T loop closes around it: std 0.08 N (issue 31)."""
+
 CONSTRAINED_SPECS = {500.0: DesignSpec(omega_n=300.0, zeta=0.9, aux_pole=0.2),
                      1000.0: DesignSpec(omega_n=400.0, zeta=0.9, aux_pole=0.3)}
 """Constrained (link locked, eq 21) targets per rate, the rig's; eq (21) has no link inertia."""
@@ -237,6 +246,7 @@ def design_arm(rate_hz: float = 500.0, delay_s: float = PAPER_DELAY, inertia=Non
         p = joint_actuator_params(d, float(i_j), float(g_s))
         out.append(JointDesign(
             j, p, design_compensator(p, "free", rate_hz, delay_s, free_spec(rate_hz, j, p)),
+            feedforward_only(p, "constrained", rate_hz, delay_s) if j in CONTACT_LOCKED else
             design_compensator(p, "constrained", rate_hz, delay_s, CONSTRAINED_SPECS[rate_hz]),
             FRICTION_COMP_FRACTION * d.coulomb))
     return out

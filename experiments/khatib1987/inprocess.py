@@ -16,7 +16,7 @@ from force_graph import progress
 from force_graph.delay import PeriodDelay
 from opspace_controller.coeff_msg import make_dynamics
 from force_graph.lockstep import Grid
-from opspace_controller.servo import OpspaceServo, ServoConfig, VelocityEstimator
+from opspace_controller.servo import PHASE_FORCE, PHASE_IMPACT, OpspaceServo, ServoConfig, VelocityEstimator
 from opspace_controller.task import TaskGains, TaskSelection
 from robot_models import PUMA560_QN
 
@@ -36,6 +36,7 @@ class Run:
     contact_plant: np.ndarray = None  # ground-truth contact at every plant sample
     f_true_plant: np.ndarray = None   # ground-truth normal force at every plant sample [N]
     tau: np.ndarray = None            # joint torque commanded by the opspace servo, per servo step [N m]
+    u: np.ndarray = None              # amplifier commands U at every plant period [V]
     info: dict = field(default_factory=dict)
 
 
@@ -56,13 +57,15 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         gains: TaskGains | None = None, force_delay: int = 2, v0: float = 0.0, goal_of_t=None,
         z_force: bool = True, q0=None, armature: bool = False, contact: bool = True, period: float = PERIOD,
         friction_compensation: bool = True, progress_desc: str | None = None, transport_periods: int = 0,
-        transport_design_s: float = 0.0) -> Run:
+        transport_design_s: float = 0.0, constrained_in_contact: bool = True) -> Run:
     """force_of_t(t) -> desired f_z [N] (base, the tool's push; negative = down); goal_of_t(t) -> goal position
     or None.  v0: initial downward tool speed [m/s] (impact tests); period: plant / torque-servo period [s];
     progress_desc: show a bar over plant time on stderr under this name (None: none).
     transport_periods: U reaches the amplifiers this many periods late (0 V before; the realtime graph's
     delay); transport_design_s: the torque servo is designed for that much extra delay [s]
-    (torque_servo ``transport_delay``)."""
+    (torque_servo ``transport_delay``); constrained_in_contact: as opspace_controller's parameter, the joints a
+    tip contact locks (robot data) get the torque servo's constrained compensator in the impact and force
+    phases."""
     PERIOD = period
     from torque_servo.full_arm import PAPER_DELAY, arm_law
 
@@ -86,7 +89,8 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
     fz_hist = [0.0] * (force_delay + 1)
     rec = {k: [] for k in ("t", "fm", "fc", "ft", "c", "ph", "x", "tau")}
     coeffs, c_t, tau, w_prev, th_prev, f_set = None, 0.0, plant.gravity_torque(q0), np.zeros(6), out.motor_angle, None
-    plant_rec = []
+    locked, cons = dyn.contact_locked & constrained_in_contact, np.zeros(6, dtype=bool)
+    plant_rec, u_rec = [], []
     bar = progress.Bar(n * PERIOD, progress_desc, "s plant time", precision=2) if progress_desc else None
     for k in range(n):
         t = k * PERIOD
@@ -111,17 +115,18 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
                 g, v, a = g if isinstance(g, tuple) else (g, None, None)
                 servo.set_goal(t, g, servo.goal[1] if servo.goal else servo.kinematics(q, qd)[1], v, a)
             o = servo.step(t, q, qd, coeffs, t - c_t, f_meas, force_delay * PERIOD)
-            tau = o.tau
+            tau, cons = o.tau, locked & (o.phase in (PHASE_IMPACT, PHASE_FORCE))
             for key, v in (("t", t), ("fm", f_meas[2]), ("fc", servo.force_reference[2]), ("ph", o.phase),
                            ("x", o.x.copy()), ("tau", np.array(o.tau))):
                 rec[key].append(v)
             rec["ft"].append(out.normal_force)
             rec["c"].append(bool(out.in_contact))
         if law is not None:
-            u = law(tau, out.torque_measured, None, motor_velocity=w_prev)
+            u = law(tau, out.torque_measured, cons, motor_velocity=w_prev)
         else:
             u = np.clip(tau / kmga_n, -u_max, u_max)
         u = transport(u)
+        u_rec.append(u)
         out = plant.step_control_period(u, PERIOD)
         plant_rec.append(((k + 1) * PERIOD, bool(out.in_contact), float(out.normal_force)))
         w_prev, th_prev = (out.motor_angle - th_prev) / PERIOD, out.motor_angle
@@ -131,4 +136,4 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
     a = {k: np.array(v) for k, v in rec.items()}
     pr = np.array(plant_rec)
     return Run(a["t"], a["fm"], a["fc"], a["ft"], a["c"], a["ph"], a["x"], pr[:, 0], pr[:, 1] > 0.5, pr[:, 2],
-               tau=a["tau"])
+               tau=a["tau"], u=np.array(u_rec))

@@ -36,14 +36,20 @@ def test_impact_transition_keeps_contact():
 
 
 def test_force_square_wave_in_process():
+    """Issue 31: with the wrist's free-link torque loops (bang-bang against the tip's stick friction) every
+    step rises within the paper's 0.02 s (17.6-18.2 ms); with the locked wrist of the default
+    (constrained_in_contact) in 19.6-20.5 ms."""
+    _, m = force_square_wave.in_process(4, constrained_in_contact=False)
+    assert m["rise_max_s"] < PAPER["force_rise_s"] and m["steady_error_max"] < 0.03, m
     _, m = force_square_wave.in_process(4)
-    assert m["rise_max_s"] < PAPER["force_rise_s"] and m["steady_error_max"] < 0.03, m     # 18.2 ms
+    assert m["rise_max_s"] < 0.022 and m["steady_error_max"] < 0.03, m
 
 
 def test_force_square_wave_through_the_whole_graph(domain_id):
     r, m = force_square_wave.graph(3, domain_id=domain_id)
-    # every step from a settled press, the first included, rises within the paper's 0.02 s (19.2-19.8 ms)
-    assert m["rise_max_s"] < PAPER["force_rise_s"] and m["steady_error_max"] < PAPER["force_steady_error"], m
+    # every step from a settled press, the first included: 21.2-22.4 ms with the locked wrist (the default),
+    # 19.2-19.8 ms with the wrist's chattering free-link loops (force_square_wave's free_wrist run)
+    assert m["rise_max_s"] < 0.024 and m["steady_error_max"] < PAPER["force_steady_error"], m
     assert r.contact_plant[r.t_plant > 0.3].all()                             # pressed all along
     assert not r.holding[r.t > 0.3].any()
 
@@ -53,3 +59,20 @@ def test_inner_loop_improves_force_and_tracking():
     assert closed["contact_kept"] and open_["contact_kept"]
     assert closed["force_rms_error_n"] < open_["force_rms_error_n"]
     assert closed["tracking_rms_error_m"] < open_["tracking_rms_error_m"]
+
+
+def test_pressing_with_the_tool_horizontal_has_no_limit_cycle():
+    """Issue 31, joint 5's case: at q_home the tool is horizontal, so a -10 N press on the plane loads joint 5
+    through the tool's lever.  With the wrist's locked-link compensator in contact (the default) the press
+    settles: measured U std <= 1.3 V on every joint, contact force std 0.035 N.  With the free-link loops
+    joint 5 limit-cycles at +-10 V (77 % of the periods, U std 9.0 V) and the tool bounces off the plane."""
+    from experiments.khatib1987 import inprocess
+
+    def settled(r):
+        return r.u[int(round(1.0 / inprocess.PERIOD)):], r.f_true[r.t > 1.0], r.in_contact[r.t > 1.0]
+
+    u, f, contact = settled(inprocess.run(lambda t: -10.0 if t > 0.1 else 0.0, 2.0))
+    assert np.max(np.abs(u)) < 9.99 and np.all(u.std(axis=0) < 2.0), u.std(axis=0)
+    assert contact.all() and abs(f.mean() - 10.0) < 0.2 and f.std() < 0.3, (f.mean(), f.std())
+    u, f, contact = settled(inprocess.run(lambda t: -10.0 if t > 0.1 else 0.0, 2.0, constrained_in_contact=False))
+    assert (np.abs(u[:, 4]) >= 9.99).mean() > 0.3 and not contact.all()

@@ -39,16 +39,15 @@ def test_demo_task_short_meets_its_thresholds(demo):
                                     "bounces after the first contact"]
     assert all(v[3].startswith(("meets", "misses")) and v[0] in text and v[3] in text for v in rows), text
     assert rows[2][3] == "meets" and rows[0][3] == "meets", rows       # the paper's step: no blend, < 20 ms
-    # chatter, from the bag's /actuator_command (issue 31): with each joint's sensor sized to its joint,
-    # joints 1-3 and 6 stay off the +-10 V limit; joints 4 and 5 chatter against the tip's stick friction
-    # (docs/experiments/khatib1987.md), reported
+    # chatter, from the bag's /actuator_command (issue 31): each joint's sensor sized to its joint, and the
+    # wrist joints a tip contact locks on their locked-link compensator in contact, no joint runs bang-bang
+    # (before: 10 % / 29 % of joints 4 / 5 at +-10 V in the force task, 32 % of joint 6)
     a = s["actuator"]
     assert a["commands"] > 1000 and a["limit_v"] == [10.0] * 6 and "at +-U_max" in text, a
     for window in ("force_task", "whole_run"):
         w = a[window]
         assert w["samples"] > 300 and all(0.0 <= x <= 1.0 for x in w["saturated_share"]), (window, w)
-        share = w["saturated_share"]
-        assert max(share[:3] + share[5:]) < 0.01 and all(x > 0 for x in w["u_std_v"]), (window, w)
+        assert max(w["saturated_share"]) < 0.01 and all(x > 0 for x in w["u_std_v"]), (window, w)
 
 
 def test_two_demo_runs_are_bit_identical(demo, domain_id, tmp_path):
