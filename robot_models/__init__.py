@@ -31,8 +31,8 @@ from robot_models.tool import ToolParams, with_tool
 
 __all__ = [
     "RobotModel", "DriveData", "DHLink", "build_dh_model", "puma560",
-    "PUMA560_CONTACT_LOCKED", "PUMA560_JOINTS", "PUMA560_LINKS", "PUMA560_QN", "PUMA560_Q_TOOL_DOWN", "planar_2link", "planar_3link", "load_urdf",
-    "JointDrive",
+    "PUMA560_CONTACT_LOCKED", "PUMA560_JOINTS", "PUMA560_LINKS", "PUMA560_QN", "PUMA560_Q_TOOL_DOWN",
+    "planar_2link", "planar_3link", "load_urdf", "JointDrive",
     "pfeffer_joint3", "puma560_drives", "TorqueSensorParams", "FULL_SCALE_OF_PEAK", "peak_torque",
     "sized_torque_sensors", "ToolParams", "with_tool",
 ]
