@@ -7,7 +7,8 @@ This script then acts as a user would: it publishes TaskSpec, PoseStamped and Wr
 messages on ``/opspace/*`` at given plant times --
 
     free-space move -> approach and impact (eq 48 transition) -> regulate -10 N -> slide 4 cm along x
-    while holding the force (hybrid: x motion, z force) -> force step to -20 N -> retreat
+    (a minimum-jerk path of poses) while holding the force (hybrid: x motion, z force) -> force step to
+    -20 N -> retreat
 
 -- and ends with a one-screen summary (force error per phase, bounces, tracking error, each joint's
 share of amplifier commands at the limit and their spread, rates, paper figures beside ours) and PNG
@@ -66,12 +67,32 @@ class Step:
     fz: float = 0.0      # force: commanded force on the surface, base z [N] (negative = pushing down)
 
 
+SLIDE_S = 0.8
+"""The slide's 4 cm are commanded as a minimum-jerk path over this long [s] (times 0.6 with --short), a
+pose every ``SLIDE_DT``: as a user moves a tool along a surface.  One 4 cm pose step instead pulls the
+tool from rest at the motion gains' full acceleration; the friction it has to break then swings the
+normal force from -18 to -7.5 N."""
+SLIDE_DT = 0.01
+"""Pose command period along the slide [s] (100 Hz; the controller applies each at its stamp)."""
+
+
+def slide(t0: float, duration: float, dx0, dx1) -> list[Step]:
+    """Pose steps from offset ``dx0`` to ``dx1`` [m] along a minimum-jerk path, t0 .. t0 + duration [s]."""
+    n = max(int(round(duration / SLIDE_DT)), 1)
+    a, b = np.asarray(dx0, dtype=float), np.asarray(dx1, dtype=float)
+    out = []
+    for k in range(1, n + 1):
+        u = k / n
+        out.append(Step(t0 + (k - 1) * SLIDE_DT, "pose", dx=tuple(a + (b - a) * (10 * u**3 - 15 * u**4 + 6 * u**5))))
+    return out
+
+
 def script(short: bool) -> tuple[list[Step], dict[str, tuple[float, float]], float]:
     """(the user's steps, the phases to evaluate {name: (t0, t1)}, duration) [s]."""
     s = 0.6 if short else 1.0          # time scale
     steps = [Step(0.0, "task_motion"), Step(0.2 * s, "pose", dx=(0.03, 0.0, 0.0)),
              Step(1.0 * s, "task_force"), Step(1.0 * s, "force", fz=-10.0),
-             Step(2.6 * s, "pose", dx=(0.07, 0.0, 0.0)),
+             *slide(2.6 * s, SLIDE_S * s, (0.03, 0.0, 0.0), (0.07, 0.0, 0.0)),
              Step(3.8 * s, "force", fz=-20.0),
              Step(4.8 * s, "task_motion"), Step(4.8 * s, "pose", dx=(0.07, 0.0, 0.04))]
     phases = {"free move": (0.2 * s + 0.4, 1.0 * s), "regulate -10 N": (1.0 * s + 0.8, 2.6 * s),
