@@ -26,6 +26,13 @@ from force_graph import progress
 K_FP, K_FI, KV_F = 0.5, 22.5, 80.0
 """The paper's K_fp, K_fi (sec. 6.3) and our force-axis damping k_v,f [1/s] (Khatib eq (46))."""
 
+IMPACT_BOUNCE_FREE_KFI = 10.0
+"""K_fi [1/s] at which impact control through the graph keeps the contact at 0.5 m/s (issue 31).  With the
+paper's 22.5 the integral law, taking over at the end of the blend, pulls the force left of the impact
+peak (about 30 N at 0.3 s) through 10 N and off the surface once.  Measured (K_fi: bounces, lowest force
+after 50 ms of contact): 22.5 and 15: 1, 0 N; 12: 0, 0.9 N; 10: 0, 3.0 N; 5: 0, 9.5 N (slower to settle).
+K_fp of the impact phase -0.3 instead of -0.5 also keeps it (0.4 N), -0.7 bounces twice."""
+
 CASES = {
     # name: (TaskSpec.strategy, controller parameters, task-spec gains, what)
     "hybrid PI (Khatib)": (0, {}, {}, "Khatib 1987 Fig 3 PI + eq (48) transition"),
@@ -37,8 +44,10 @@ CASES = {
     "PD filt K_fd=0.3": (1, {"explicit_force_law": "pd_filtered", "kf_d": 0.3}, {}, "eq (5), appreciable K_fd"),
     "impedance s.s.": (2, {}, {}, "eq (22), lm = 1 + K_fp (= P 0.5)"),
     "impact -> I": (4, {}, {}, "sec. 6.5, Fig 15"),
+    "impact -> I K_fi=10": (4, {}, {"kf_i": IMPACT_BOUNCE_FREE_KFI}, "sec. 6.5, Fig 15, K_fi lowered"),
 }
-IMPACT_CASES = ("hybrid PI (Khatib)", "P K_fp=0.5", "I K_fi=22.5", "impedance s.s.", "impact -> I")
+IMPACT_CASES = ("hybrid PI (Khatib)", "P K_fp=0.5", "I K_fi=22.5", "impedance s.s.", "impact -> I",
+                "impact -> I K_fi=10")
 QUICK = ("P K_fp=0.5", "I K_fi=22.5", "impact -> I")
 """--quick: tracking for P and I (2.2 s), impact for P, I and impact control (QUICK_IMPACT_S)."""
 QUICK_IMPACT_S = 1.5

@@ -18,7 +18,8 @@ def runs(module_domain_id):
     out = {}
     for key, (name, scenario, dur) in {"P": ("P K_fp=0.5", "tracking", 2.2), "I": ("I K_fi=22.5", "tracking", 2.2),
                                        "PD": ("PD filt K_fd=0.3", "tracking", 2.2),
-                                       "impact": ("impact -> I", "impact", gc.QUICK_IMPACT_S)}.items():
+                                       "impact": ("impact -> I", "impact", gc.QUICK_IMPACT_S),
+                                       "impact_kfi10": ("impact -> I K_fi=10", "impact", gc.QUICK_IMPACT_S)}.items():
         out[key] = gc.run_case(name, scenario, dur, domain_id=module_domain_id)
     return out
 
@@ -71,3 +72,13 @@ def test_impact_control_runs_its_fig15_sequence_and_settles(runs):
     assert abs(first[2] - first[1] - 0.15) <= dt + 1e-9, first  # ... BLEND 0.15 s later ...
     assert abs(first[3] - first[1] - 0.30) <= dt + 1e-9, first  # ... integral force control after 0.30 s
     assert np.all(ph[tc > first[3]] == 3)                        # unidirectional: never back to free motion
+
+
+def test_impact_control_with_the_lowered_integral_gain_keeps_the_contact(runs):
+    """Issue 31, Fig 15's claim on our arm: at 0.5 m/s with the paper's K_fi = 22.5 the tool leaves the surface
+    once at the end of the blend; with K_fi = 10 it never does (lowest force after the impact 3.0 N)."""
+    m, paper = impact_metrics(runs["impact_kfi10"]), impact_metrics(runs["impact"])
+    assert m["bounces"] == 0 and m["stable"] and abs(m["final_error"]) < 0.5, m
+    tc = runs["impact_kfi10"]["t"] - runs["impact_kfi10"]["first_contact_t"]
+    assert runs["impact_kfi10"]["f_true"][tc > 0.05].min() > 1.0
+    assert paper["bounces"] >= 1, paper                          # the paper's gains on our arm: one bounce
