@@ -83,7 +83,6 @@ docs: setup
 	$(PY) -m force_graph.tools.param_docs > docs/parameters.md
 	$(PY) -m torque_servo.design > docs/experiments/torque_servo/design_report.txt
 	$(PY) -m experiments.pfeffer1989.rig_report --out docs/experiments/torque_servo
-	$(PY) -m experiments.pfeffer1989.eq23_alternatives --out docs/experiments/torque_servo/eq23_alternatives
 	$(PY) -m experiments.pfeffer1989.full_arm --out docs/experiments/torque_servo/full_arm
 	$(PY) -m experiments.pfeffer1989.fig9_arm_graph --out docs/experiments/torque_servo/full_arm/graph
 	$(PY) -m experiments.pfeffer1989.fig9_graph --out docs/experiments/torque_servo/graph --bag $(OUT)/fig9_graph_bag
@@ -106,6 +105,7 @@ report: setup
 	$(PY) -m experiments.khatib1987.rates --out docs/experiments/results/khatib1987/rates
 	$(PY) -m experiments.volpe_khosla1993.comparison --out docs/experiments/results/volpe_khosla1993/comparison
 	$(PY) -m experiments.volpe_khosla1993.velocity_study --out docs/experiments/results/volpe_khosla1993/velocity_study
+	$(PY) -m experiments.volpe_khosla1993.graph_comparison --out docs/experiments/results/volpe_khosla1993/graph_comparison
 	$(PY) -m experiments.report --capture routine_timing
 	$(PY) -m experiments.lawrence1988.fig2_2 --out docs/experiments/results/lawrence1988/fig2_2
 	$(PY) -m experiments.lawrence1988.impedance_limits --out docs/experiments/results/lawrence1988/impedance_limits

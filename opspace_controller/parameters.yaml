@@ -103,7 +103,7 @@ tool_tip_offset: {type: float, default: 0.1, unit: m, range: [0.0, 1.0],
 scheduled_commands: {type: bool, default: false,
                      description: "force, pose and task-spec commands stamped later than the latest joint state are applied at their stamp (deterministic experiments and replays); else at once"}
 constrained_in_contact: {type: bool, default: true,
-                         description: "during contact (impact and force phases) set JointTorqueCommand.constrained on the joints a tip contact locks (robot data: the PUMA's joints 4 and 5), which then run their locked-link torque compensator (for the PUMA's wrist: feed-forward only); false: every joint keeps its free-link loop, which chatters against the tip's stick friction"}
+                         description: "in the force phase (after the impact) set JointTorqueCommand.constrained on the joints a tip contact locks (robot data: the PUMA's joints 4 and 5), which then run their locked-link torque compensator (for the PUMA's wrist: feed-forward only); false: every joint keeps its free-link loop, which chatters against the tip's stick friction"}
 kp: {type: list, default: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0], unit: 1/s^2, range: [0.0, 1000000.0],
      length: 6, dynamic: true, description: "motion stiffness (until a TaskSpec sets it)"}
 kv: {type: list, default: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0], unit: 1/s, range: [0.0, 1000000.0],

@@ -10,7 +10,8 @@ messages on ``/opspace/*`` at given plant times --
     (a minimum-jerk path of poses) while holding the force (hybrid: x motion, z force) -> force step to
     -20 N -> retreat
 
--- and ends with a one-screen summary (force error per phase, bounces, tracking error, each joint's
+-- and ends with a one-screen summary (force error per phase, the lateral force on the motion-controlled x
+and y axes -- its largest magnitude and its largest peak-to-peak swing -- bounces, tracking error, each joint's
 share of amplifier commands at the limit and their spread, rates, paper figures beside ours) and PNG
 plots.  Everything goes to ``--out`` (default ``out/demo``).
 
@@ -224,6 +225,7 @@ def summarize(r: dict) -> dict:
     keys = np.array(sorted(st))
     t = keys * 1e-9
     fz = np.array([st[k].wrench_measured.force.z for k in keys])
+    fxy = np.array([(st[k].wrench_measured.force.x, st[k].wrench_measured.force.y) for k in keys])
     fcmd = np.array([st[k].force_command.force.z for k in keys])
     x = np.array([st[k].pose.position.x for k in keys])
     truth_keys = np.array(sorted(ct))
@@ -241,7 +243,9 @@ def summarize(r: dict) -> dict:
         if sel.any() and "N" in name:
             f_ref = fcmd[sel].mean()
             row.update(force_ref_n=float(f_ref), force_mean_n=float(fz[sel].mean()),
-                       steady_error=float(abs(fz[sel].mean() - f_ref) / abs(f_ref)), force_std_n=float(fz[sel].std()))
+                       steady_error=float(abs(fz[sel].mean() - f_ref) / abs(f_ref)), force_std_n=float(fz[sel].std()),
+                       lateral_max_n=float(np.hypot(fxy[sel, 0], fxy[sel, 1]).max()),
+                       lateral_swing_n=float(np.ptp(fxy[sel], axis=0).max()))
         phases[name] = row
     slide = r["phases"]["slide, hold -10 N"]
     x_goal = r["start_pose"][0][0] + 0.07
@@ -312,11 +316,12 @@ def verdicts(s: dict) -> list[tuple[str, str, str, str]]:
 
 
 def report(s: dict) -> str:
-    lines = ["phase                   samples  F_ref [N]  F_mean [N]  steady error  F std [N]"]
+    lines = ["phase                   samples  F_ref [N]  F_mean [N]  steady error  F std [N]  |F_xy| max  F_xy swing"]
     for name, p in s["phases"].items():
         if "force_ref_n" in p:
             lines.append(f"{name:22s} {p['samples']:8d} {p['force_ref_n']:10.2f} {p['force_mean_n']:11.2f} "
-                         f"{p['steady_error']:12.1%} {p['force_std_n']:10.3f}")
+                         f"{p['steady_error']:12.1%} {p['force_std_n']:10.3f} {p['lateral_max_n']:11.2f} "
+                         f"{p['lateral_swing_n']:10.2f}")
         else:
             lines.append(f"{name:22s} {p['samples']:8d}")
     lines += [f"x tracking error at the end of the slide: {s['slide_x_error_m'] * 1e3:.2f} mm", "",

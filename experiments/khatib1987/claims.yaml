@@ -24,14 +24,24 @@ producers:
 claims:
   - claim: "force square wave through the whole graph: rise"
     paper_says: < 0.02 s
-    template: graph {0:.3f} s (max of 4 transitions); in process {1:.3f} s
+    template: >-
+      graph {0:.1f} ms (max of 4 steps, the first included), {1:.1f} ms with the wrist's free-link loops; in
+      process {2:.1f} / {3:.1f} ms
     file: khatib1987/force_square_wave/force_square_wave.json
     ours:
-      - graph.rise_max_s
-      - in_process.rise_max_s
+      - key: graph.rise_max_s
+        scale: 1000
+      - key: free_wrist.graph.rise_max_s
+        scale: 1000
+      - key: in_process.rise_max_s
+        scale: 1000
+      - key: free_wrist.in_process.rise_max_s
+        scale: 1000
     differs: >-
-      At 200 Hz the 10-90 % rise is counted in servo samples, so 0.020 s is four samples; the graph's sensor
-      path (416 Hz sets, wrench delay) adds one.
+      In contact the wrist joints 4 and 5 run their locked-link (feed-forward only) torque loops, which ended
+      their bang-bang against the tip's stick friction; the force then rises about 2 ms slower than with their
+      free-link loops, which meet the paper's 0.02 s but chatter (docs/experiments/khatib1987.md). Rise: the
+      10-90 % crossings interpolated between the 200 Hz samples.
 
   - claim: "force square wave through the whole graph: steady error"
     paper_says: < 12 %
@@ -97,5 +107,7 @@ claims:
       - summary.rigid_200.spread
       - summary.flexible_200.spread
     differs: >-
-      The flexible arm behind the torque servo is not decoupled as well as the rigid model: the decoupling
-      uses the rigid Λ and the shaft modes are outside it.
+      The flexible arm behind the torque servo is not decoupled as well as the rigid model (rises 175-253 ms
+      against the unit mass's 168 ms). Probes of the same 15 steps (decoupling.json flexible_probes): without
+      link viscous friction the spread is 33 %, without any friction 31 %, with ideal torque sensors
+      26 %, with the rotors in Λ 52 %; no single imperfection explains it, so it stays open (issue 31).

@@ -64,8 +64,9 @@ def rigid_step(q0, axis: int, servo_rate: float = 1000.0, coeff_rate: float = 10
     return rise_time(np.array(t), np.array(xs), p0[axis], goal[axis])
 
 
-def flexible_step(q0, axis: int, servo_rate: float = 200.0, duration: float = 0.6) -> float:
-    """The same step on sim_plant's flexible arm with the joint-torque servo (in process, lockstep timing)."""
+def flexible_step(q0, axis: int, servo_rate: float = 200.0, duration: float = 0.6, probe: str = "as is") -> float:
+    """The same step on sim_plant's flexible arm with the joint-torque servo (in process, lockstep timing);
+    ``probe``: one of PROBES, the arm with one of its imperfections removed or the rotors in Lambda."""
     from experiments.khatib1987.inprocess import run
     dyn = make_dynamics("puma560", "tool0", [0, 1, 2], 0.02)
     pin.framesForwardKinematics(dyn.model, dyn.data, np.asarray(q0, dtype=float))
@@ -74,8 +75,44 @@ def flexible_step(q0, axis: int, servo_rate: float = 200.0, duration: float = 0.
     goal[axis] += STEP
     r = run(lambda t: 0.0, duration, servo_rate=servo_rate, contact=False, z_force=False, q0=q0,
             cfg=ServoConfig(v_max=0.0, blend_time=0.0), gains=TaskGains(kp=np.full(6, KP), kv=np.full(6, KV)),
-            goal_of_t=lambda t: goal if t == 0.0 else None)
+            goal_of_t=lambda t: goal if t == 0.0 else None, armature=probe == "rotors in Lambda",
+            plant_config=_probe_plant(probe))
     return rise_time(r.t, r.x[:, axis], p0[axis], goal[axis])
+
+
+PROBES = ("as is", "no link viscous friction", "no friction", "ideal torque sensors", "rotors in Lambda")
+"""What the flexible arm's spread is made of: the same 15 steps with one thing changed each (issue 31)."""
+
+
+def _probe_plant(probe: str) -> dict:
+    from dataclasses import replace
+    from robot_models import TorqueSensorParams, puma560_drives
+    if probe == "no link viscous friction":
+        return {"drives": [replace(d, link_viscous=0.0) for d in puma560_drives()]}
+    if probe == "no friction":
+        return {"drives": [d.frictionless() for d in puma560_drives()]}
+    if probe == "ideal torque sensors":
+        return {"sensors": TorqueSensorParams.ideal()}
+    if probe not in PROBES:
+        raise ValueError(f"unknown probe {probe!r} (one of {PROBES})")
+    return {}
+
+
+def probes(configs=CONFIGS, servo_rate: float = 200.0) -> dict:
+    """Rise-time spread over the 15 flexible-arm steps per probe of PROBES [-]."""
+    out = {}
+    with progress.Bar(len(PROBES) * 3 * len(configs), "decoupling probes", "step") as bar:
+        for probe in PROBES:
+            vals = []
+            for q0 in configs:
+                for ax in range(3):
+                    vals.append(flexible_step(q0, ax, servo_rate, probe=probe))
+                    bar.update()
+            v = np.array(vals)
+            out[probe] = {"min_s": float(np.nanmin(v)), "max_s": float(np.nanmax(v)),
+                          "unreached": int(np.isnan(v).sum()),
+                          "spread": float((np.nanmax(v) - np.nanmin(v)) / np.nanmean(v))}
+    return out
 
 
 def compute(configs=CONFIGS, servo_rate: float = 200.0, flexible: bool = True) -> dict:
@@ -108,11 +145,15 @@ def main(argv=None) -> dict:
     a = ap.parse_args(argv)
     out = out_dir(a.out)
     res = compute(servo_rate=a.rate)
+    res["flexible_probes"] = probes(servo_rate=a.rate)
     write(out, "decoupling", res)
     print(f"unit-mass prediction: {res['unit_mass_rise_s'] * 1e3:.1f} ms")
     for k, v in res["summary"].items():
         print(f"{k:14s} rise {v['min_s'] * 1e3:.1f}-{v['max_s'] * 1e3:.1f} ms, spread {v['spread']:.1%}, "
               f"max deviation from unit mass {v['max_dev_from_unit_mass']:.1%}")
+    for k, v in res["flexible_probes"].items():
+        print(f"flexible, {k:26s} rise {v['min_s'] * 1e3:.1f}-{v['max_s'] * 1e3:.1f} ms, spread {v['spread']:.1%}"
+              + (f", {v['unreached']} steps never reach 90 %" if v["unreached"] else ""))
     progress.done([out])
     return res
 

@@ -30,8 +30,9 @@ PUMA_JOINTS = list(PUMA560_JOINTS)
 """The PUMA's joint names as a parameter value (a list: YAML has no tuple)."""
 Q_PRESS = PUMA560_Q_TOOL_DOWN.copy()
 """Pressing posture [rad] (robot data): Corke's qn with the wrist bent the other way, so the tool (tool0 z) points
-straight down and the contact force passes through the wrist centre (no moment on joint 5, whose torque
-loop is not robust to a stiff contact through the tool lever, see docs/experiments/khatib1987.md)."""
+straight down and the contact force passes through the wrist centre (no moment on joint 5; a press with
+the tool horizontal, which loads joint 5 through the tool's lever, settles too since issue 31, see
+docs/experiments/khatib1987.md)."""
 SURFACE_GAP = 0.005
 """Plane placed this far below the tool tip at q_home [m]."""
 

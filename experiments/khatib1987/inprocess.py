@@ -16,7 +16,7 @@ from force_graph import progress
 from force_graph.delay import PeriodDelay
 from opspace_controller.coeff_msg import make_dynamics
 from force_graph.lockstep import Grid
-from opspace_controller.servo import PHASE_FORCE, PHASE_IMPACT, OpspaceServo, ServoConfig, VelocityEstimator
+from opspace_controller.servo import PHASE_FORCE, OpspaceServo, ServoConfig, VelocityEstimator
 from opspace_controller.task import TaskGains, TaskSelection
 from robot_models import PUMA560_QN
 
@@ -40,10 +40,11 @@ class Run:
     info: dict = field(default_factory=dict)
 
 
-def make_plant(height: float | None, stiffness: float = 1e4, rigid: bool = False, seed: int = 0):
+def make_plant(height: float | None, stiffness: float = 1e4, rigid: bool = False, seed: int = 0, **config):
+    """sim_plant's PUMA with a plane ``height`` [m] (None: free space); ``config``: more PlantConfig fields."""
     from sim_plant import ContactEnvironment, Plane, Plant, PlantConfig
     env = ContactEnvironment([Plane(point=(0.0, 0.0, height), stiffness=stiffness)] if height is not None else [])
-    return Plant(PlantConfig(rigid=rigid, seed=seed, contact=env))
+    return Plant(PlantConfig(rigid=rigid, seed=seed, contact=env, **config))
 
 
 def tip_z(dyn, q) -> float:
@@ -57,15 +58,15 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
         gains: TaskGains | None = None, force_delay: int = 2, v0: float = 0.0, goal_of_t=None,
         z_force: bool = True, q0=None, armature: bool = False, contact: bool = True, period: float = PERIOD,
         friction_compensation: bool = True, progress_desc: str | None = None, transport_periods: int = 0,
-        transport_design_s: float = 0.0, constrained_in_contact: bool = True) -> Run:
+        transport_design_s: float = 0.0, constrained_in_contact: bool = True, plant_config: dict | None = None) -> Run:
     """force_of_t(t) -> desired f_z [N] (base, the tool's push; negative = down); goal_of_t(t) -> goal position
     or None.  v0: initial downward tool speed [m/s] (impact tests); period: plant / torque-servo period [s];
     progress_desc: show a bar over plant time on stderr under this name (None: none).
     transport_periods: U reaches the amplifiers this many periods late (0 V before; the realtime graph's
     delay); transport_design_s: the torque servo is designed for that much extra delay [s]
     (torque_servo ``transport_delay``); constrained_in_contact: as opspace_controller's parameter, the joints a
-    tip contact locks (robot data) get the torque servo's constrained compensator in the impact and force
-    phases."""
+    tip contact locks (robot data) get the torque servo's constrained compensator in the force phase;
+    plant_config: more PlantConfig fields of the simulated arm (e.g. other drives or sensors)."""
     PERIOD = period
     from torque_servo.full_arm import PAPER_DELAY, arm_law
 
@@ -73,7 +74,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
     dyn = make_dynamics("puma560", "tool0", [0, 1, 2, 3, 4, 5], 0.02, armature=armature)
     servo = OpspaceServo(dyn, cfg or ServoConfig(), gains or TaskGains())
     servo.set_task(0.0, TaskSelection(sigma_f=np.array([True, True, not z_force])), gains or TaskGains())
-    plant = make_plant(tip_z(dyn, q0) - gap if contact else None, stiffness, rigid)
+    plant = make_plant(tip_z(dyn, q0) - gap if contact else None, stiffness, rigid, **(plant_config or {}))
     v_init = None
     if v0:
         J = dyn.jacobian(q0)
@@ -115,7 +116,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
                 g, v, a = g if isinstance(g, tuple) else (g, None, None)
                 servo.set_goal(t, g, servo.goal[1] if servo.goal else servo.kinematics(q, qd)[1], v, a)
             o = servo.step(t, q, qd, coeffs, t - c_t, f_meas, force_delay * PERIOD)
-            tau, cons = o.tau, locked & (o.phase in (PHASE_IMPACT, PHASE_FORCE))
+            tau, cons = o.tau, locked & (o.phase == PHASE_FORCE)
             for key, v in (("t", t), ("fm", f_meas[2]), ("fc", servo.force_reference[2]), ("ph", o.phase),
                            ("x", o.x.copy()), ("tau", np.array(o.tau))):
                 rec[key].append(v)

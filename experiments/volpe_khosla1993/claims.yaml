@@ -117,8 +117,8 @@ claims:
   - claim: "through the graph: PD with appreciable K_fd unstable; impact control bounceless"
     paper_says: unstable / no bounce
     template: >-
-      PD K_fd = 0.3: {0} contact losses, stable: {1}; impact at 0.5 m/s, bounces: impact control {2}, I {3}, P
-      {4}, Khatib PI + eq (48) {5}
+      PD K_fd = 0.3: {0} contact losses, stable: {1}; impact at 0.5 m/s, bounces: impact control {2} (with
+      K_fi = 10: {6}), I {3}, P {4}, Khatib PI + eq (48) {5}
     file: volpe_khosla1993/graph_comparison/results.json
     ours:
       - tracking["PD filt K_fd=0.3"].contact_losses
@@ -127,11 +127,13 @@ claims:
       - impact["I K_fi=22.5"].bounces
       - impact["P K_fp=0.5"].bounces
       - impact["hybrid PI (Khatib)"].bounces
+      - impact["impact -> I K_fi=10"].bounces
     plot: docs/experiments/volpe_khosla1993/graph_impact.png
     differs: >-
-      In the graph P does not bounce (the servo's Λ-decoupled damping k_v,f = 80 1/s is about 1100 N s/m), and
-      impact control loses contact once, at the end of its blend, when the integral law pulls the ~30 N left
-      of the 109 N impact peak down to 10 N (graph_impact.png).
+      With the paper's K_fi = 22.5 impact control loses contact once, at the end of its blend, when the integral
+      law pulls the ~30 N left of the 112 N impact peak through 10 N; on our arm K_fi ≤ 12 keeps the contact
+      (K_fi = 10: lowest force after the impact 3.0 N; graph_comparison.IMPACT_BOUNCE_FREE_KFI). In the graph P
+      does not bounce (the servo's Λ-decoupled damping k_v,f = 80 1/s is about 1100 N s/m).
 
   - claim: "hybrid switching: 2 N on / 1 N off at 150 Hz, bidirectional"
     paper_says: 2 N / 1 N

@@ -30,6 +30,9 @@ def test_demo_task_short_meets_its_thresholds(demo):
         assert s["phases"][name]["steady_error"] < force_task.PAPER["steady_error"], (name, s["phases"][name])
     assert s["phases"]["slide, hold -10 N"]["steady_error"] < 0.2, s["phases"]
     assert s["bounces_after_first_contact"] == 0, s
+    # nothing commands motion while it regulates: the lateral force stays small (issue 31: the wrist's
+    # chatter had slipped the stuck tip back and forth, +-3 N; now |F_xy| <= 0.54 N in the full demo)
+    assert s["phases"]["regulate -10 N"]["lateral_max_n"] < 1.5, s["phases"]["regulate -10 N"]
     assert s["slide_x_error_m"] < 0.015, s            # the short slide (0.7 s for 4 cm) ends still settling
     assert s["recorder"]["lost"] == 0 and s["recorder"]["messages"] > 1000, s["recorder"]
     json.dumps(s, default=float)                     # the summary is serialisable as the demo writes it

@@ -101,3 +101,26 @@ def test_transport_delay_is_designed_for_and_not_applied():
     assert law.delay_periods == 0 and arm_law(500.0, 0.0024).delay_periods == 1
     rig, _, _ = build_law("rig", "redesigned", 500.0, 0.0004, True, 1, transport_s=0.002)
     assert rig.delay_periods == 0 and rig.config.computation_delay_s == 0.0004
+
+
+def test_a_stuck_tip_destabilises_the_wrists_free_loops_and_not_the_contact_design():
+    """Issue 31 (bench/wrist_contact_damping.py): the link damping a stuck tool tip adds to joints 4, 5
+    (~13 x f_l at 10 N) makes their free-link design unstable on eq (19) from 3 x on, while Pfeffer's eq (21)
+    design stays stable on the whole range; in contact they run the feed-forward-only design (C = 0)."""
+    from dataclasses import replace
+    from torque_servo.design import closed_loop_poles, design_compensator, discrete_plant
+    designs = fa.design_arm(500.0)
+
+    def radius(d, coeffs, k):
+        plant = discrete_plant(replace(d.params, f_3=d.params.f_3 * k), "free", 0.002, d.free.delay_s, "full")
+        return np.max(np.abs(closed_loop_poles(plant, coeffs)))
+
+    for j in fa.CONTACT_LOCKED:
+        d = designs[j]
+        eq21 = design_compensator(d.params, "constrained", 500.0, d.free.delay_s, fa.CONSTRAINED_SPECS[500.0])
+        assert radius(d, d.free.coeffs, 1.0) < 1.0 < radius(d, d.free.coeffs, 3.0)
+        assert all(radius(d, eq21.coeffs, k) < 1.0 for k in (1.0, 3.0, 10.0, 30.0, 100.0))
+        assert d.constrained.coeffs.num == (0.0,) and d.constrained.coeffs.den == (1.0,)
+    assert fa.CONTACT_LOCKED == (3, 4)
+    for j in (0, 1, 2):                                  # the arm joints: stable whatever the damping
+        assert all(radius(designs[j], designs[j].free.coeffs, k) < 1.0 for k in (1.0, 3.0, 10.0, 30.0, 100.0))
