@@ -74,10 +74,17 @@ def test_a_domain_another_run_holds_is_skipped(monkeypatch):
 
 
 def test_every_domain_held_is_a_clear_error(monkeypatch):
-    monkeypatch.setenv("PYTEST_XDIST_WORKER", "gw0")
-    monkeypatch.setenv("PYTEST_XDIST_WORKER_COUNT", "200")               # a share of one id
-    monkeypatch.setattr(testing, "_ids", None)
-    d = testing.next_domain_id()
+    monkeypatch.setenv("PYTEST_XDIST_WORKER_COUNT", "200")               # a share of one id each
+    d = None
+    for worker in range(200):          # a share whose one id no concurrent test (this run's other worker) holds
+        monkeypatch.setenv("PYTEST_XDIST_WORKER", f"gw{worker}")
+        monkeypatch.setattr(testing, "_ids", None)
+        try:
+            d = testing.next_domain_id()
+            break
+        except RuntimeError:
+            continue
+    assert d is not None
     try:
         with pytest.raises(RuntimeError, match="no free test domain"):
             testing.next_domain_id()
