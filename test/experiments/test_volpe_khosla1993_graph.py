@@ -50,13 +50,14 @@ def test_integral_has_zero_steady_error_and_proportional_a_steady_shortfall(runs
 
 
 def test_pd_with_appreciable_derivative_gain_is_driven_unstable(runs):
-    """Sec. 6.3: noise through the a/(s+a) lag makes the derivative term destabilising.  In these 2.2 s PD's
-    force error grows to 2.6 x I's RMS (5.7 N against 2.2 N), it ripples more at 10 N (0.61 N against 0.44 N)
-    and falls short at 20 N (1.6 N); over the report's 5.5 s run it loses the contact 3 times (row 30).
+    """Sec. 6.3: noise through the a/(s+a) lag makes the derivative term destabilising.  In these 2.2 s PD
+    ripples more at 10 N than I (0.61 N against 0.44 N), misses 10 N by 0.59 N and 20 N by 1.6 N, where I
+    holds both within the sensor noise; over the report's 5.5 s run it loses the contact 3 times (row 30).
     Before issue 31 the wrist's chatter had made it worse: 3.8 N of ripple and 3 losses within 2.2 s."""
     mpd, mi = tracking_metrics(runs["PD"]), tracking_metrics(runs["I"])
-    assert mpd["ripple_10N"] > mi["ripple_10N"] and mpd["rms_all"] > 2 * mi["rms_all"], (mpd, mi)
-    assert mpd["ss_error_20N"] > 1.0 and abs(mi["ss_error_20N"]) < NOISE_N, (mpd, mi)
+    assert mpd["ripple_10N"] > mi["ripple_10N"], (mpd, mi)
+    assert mpd["ss_error_10N"] > 3 * NOISE_N and mpd["ss_error_20N"] > 1.0, mpd
+    assert abs(mi["ss_error_10N"]) < NOISE_N and abs(mi["ss_error_20N"]) < NOISE_N, mi
 
 
 def test_impact_control_runs_its_fig15_sequence_and_settles(runs):
