@@ -125,7 +125,7 @@ PUBLISHER = textwrap.dedent(
     node.spin(until=lambda: sent[0] >= ticks * burst, timeout=seconds * 5)
     timer.cancel()
     for p in pubs:
-        p.writer.wait_for_acks(10_000_000_000)
+        p.wait_for_acks(10)
     print("published", 2 * sent[0], flush=True)
     node.destroy()
     """

@@ -79,7 +79,7 @@ def role_burst_pub(domain: int, ros_type: str, n: int, profile: bool) -> None:
         if prof:
             prof.disable()
         cpu = time.thread_time() - t0
-        pub.writer.wait_for_acks(60_000_000_000)
+        pub.wait_for_acks(60)
         if prof:
             pstats.Stats(prof, stream=sys.stderr).sort_stats("tottime").print_stats(10)
         print(json.dumps({"publish_us": cpu / n * 1e6}), flush=True)

@@ -62,7 +62,7 @@ def role_pub(domain: int, rate: float, seconds: float, executor: str = "waitset"
     print(json.dumps({"sent": seq[0], "timer": tm.stats.summary(), "cpu_s": cpu}), flush=True)
     # keep the writer alive until the last samples are acknowledged
     try:
-        pub.writer.wait_for_acks(2_000_000_000)
+        pub.wait_for_acks(2)
     except Exception:
         pass
     node.destroy()

@@ -81,7 +81,7 @@ def _control_role(rate_hz: float, count: int, depth: int) -> None:
     node.create_timer(1.0 / rate_hz, tick)
     node.spin(until=lambda: sent[0] >= count)
     try:
-        pub.writer.wait_for_acks(2_000_000_000)
+        pub.wait_for_acks(2)
     except Exception:  # cyclonedds 11 raises on its own timeout path
         pass
     print(f"control published {sent[0]}", flush=True)

@@ -88,7 +88,7 @@ def test_record_three_types_then_sigint_gives_a_finalised_rosbag2(graph, domain_
         pubs = {t: node.create_publisher(typ, t, prof) for t, (typ, prof) in TOPICS.items()}
         spin_until(node, lambda: all(p.matched_count >= 1 for p in pubs.values()), 20, "recorder to subscribe")
         publish_burst(node, pubs, 250, 0.004, sent)  # 3 x 250 Hz = 750 Hz aggregate for 1 s
-        pubs["/joint_states"].writer.wait_for_acks(5_000_000_000)
+        pubs["/joint_states"].wait_for_acks(5)
         rec.signal(signal.SIGINT)
         graph.wait(lambda: not rec.alive, 20, "recorder to finish")
     assert rec.returncode == 0, rec.output()
@@ -145,7 +145,7 @@ def test_record_all_follows_late_topics_and_skips_hidden(graph, domain_id, tmp_p
         node.create_timer(0.01, tick)
         spin_until(node, lambda: count[0] >= 20, 10, "publishing")
         for pub in (early, late):
-            pub.writer.wait_for_acks(5_000_000_000)
+            pub.wait_for_acks(5)
         rec.signal(signal.SIGTERM)
         graph.wait(lambda: not rec.alive, 20, "recorder to finish")
     assert rec.returncode == 0, rec.output()

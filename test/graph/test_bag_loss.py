@@ -42,7 +42,7 @@ def test_sequence_gaps_are_reported_on_stdout_in_metadata_and_in_info(graph, dom
         node.spin_once(0.2)  # the recorder's reader thread is up once matched; let discovery settle
         for i in sent:
             pub.publish(command(i))
-        pub.writer.wait_for_acks(5_000_000_000)
+        pub.wait_for_acks(5)
         # said while recording, too (checked once a second)
         graph.wait(lambda: any("warning: '/actuator_command' lost so far: 11 (sequence gaps 11" in line
                                for line in rec.lines), 10, "the live loss warning")
@@ -110,7 +110,7 @@ def test_control_topic_beside_a_flood_is_recorded_completely(graph, domain_id, t
                 sent[0] += 1
         node.create_timer(0.001, tick)
         node.spin(until=lambda: sent[0] >= n, timeout=30)
-        pub.writer.wait_for_acks(10_000_000_000)
+        pub.wait_for_acks(10)
         graph.wait_for_exit(flood, 30)
         rec.signal(signal.SIGINT)
         graph.wait_for_exit(rec, 60)

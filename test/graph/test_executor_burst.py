@@ -63,7 +63,7 @@ def test_burst_of_10000_into_a_node_process_loses_nothing(domain_id, executor):
                     assert "(-10)" in str(exc)
             else:
                 pytest.fail(f"sample {k} not accepted by the writer for 60 s")
-        pub.writer.wait_for_acks(30_000_000_000)
+        pub.wait_for_acks(30)
         g.wait(lambda: any(line.startswith("{") for line in sub.lines), 60, "the burst to arrive")
         g.check_alive()
         sub.signal(signal.SIGINT)  # idle in spin: SIGINT ends it cleanly
