@@ -60,11 +60,16 @@ def test_two_concurrent_clients_each_get_their_own_replies(graph, nodes):
     assert [r.message for r in replies[0]] == ["data=False"] * 40
     assert [r.message for r in replies[1]] == ["data=True"] * 40
 
-    # and two clients' async calls interleaved on one reply topic: each future gets its own count
+    # and two clients' async calls interleaved on one reply topic: each future gets its own count.  At most
+    # the services profile's depth (keep last 10, as ROS 2's) in flight at once: both clients read every reply
+    # on the one reply topic, so a burst of 20 can push replies out of a reader that is slow to take them
+    # (once in a loaded suite run)
     trig = [n.create_client("std_srvs/srv/Trigger", "/param_helper/trigger") for n in nodes]
     assert all(c.wait_for_service(10.0) for c in trig)
-    futs = [(i, trig[i].call_async(trig[i].request_type())) for _ in range(10) for i in (0, 1)]
-    counts = [int(f.result(10.0).message) for _, f in futs]
+    counts = []
+    for _ in range(2):
+        futs = [(i, trig[i].call_async(trig[i].request_type())) for _ in range(5) for i in (0, 1)]
+        counts += [int(f.result(10.0).message) for _, f in futs]
     assert sorted(counts) == list(range(1, 21))
 
 
