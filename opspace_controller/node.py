@@ -19,7 +19,8 @@ from force_graph.startup import announce
 from opspace_controller.coeff_msg import make_dynamics
 from opspace_controller.commands import COUNTERS, Commands, Refusals, to_base
 from opspace_controller.schema import SCHEMA, gains, servo_config
-from opspace_controller.servo import PHASE_FAULT, PHASE_FORCE, OpspaceServo, VelocityEstimator
+from opspace_controller.phases import constrained_flags
+from opspace_controller.servo import PHASE_FAULT, OpspaceServo, VelocityEstimator
 from opspace_controller.servo_inputs import ServoInputs, StateInput
 from opspace_controller.state_msg import OpspaceOutputs, status
 
@@ -84,7 +85,7 @@ class OpspaceControllerNode(Node):
         if o.phase == PHASE_FAULT:
             self.diagnostics.count("holds")
             self.get_logger().warn(f"holding: {o.hold_reason}", throttle_s=1.0)
-        self.out.command(s, o.tau, self._locked & (o.phase == PHASE_FORCE))
+        self.out.command(s, o.tau, constrained_flags(self._locked, o.phase))
         self.out.state(s, o, self.servo.force_reference, c, w_age, self.commands.strategy)
         self.loop.latency(src)                                       # joint state sent -> command out
 

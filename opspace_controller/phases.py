@@ -21,6 +21,13 @@ PHASE_FREE_MOTION, PHASE_IMPACT, PHASE_BLEND, PHASE_FORCE, PHASE_FAULT = 0, 1, 2
 """OpspaceState.PHASE_* (PHASE_FAULT: holding, see ``hold_reason``)."""
 
 
+def constrained_flags(contact_locked: np.ndarray, phase: int) -> np.ndarray:
+    """JointTorqueCommand.constrained per joint: the joints a tip contact locks (robot data, masked by
+    ``constrained_in_contact``) in the force phase only -- in the impact phase the tip still bounces and
+    the locked-link compensators cost the integral law 8 more bounces at 0.5 m/s (issue 31)."""
+    return contact_locked & (phase == PHASE_FORCE)
+
+
 class PhaseMachine:
     """``phase``, the start of the impact transition ``impact_t0`` [s] and the hybrid ``switch``."""
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from robot_models import (PUMA560_CONTACT_LOCKED, PUMA560_JOINTS, PUMA560_QN, ToolParams, puma560, puma560_drives,
+from robot_models import (PUMA560_JOINTS, PUMA560_QN, ToolParams, puma560, puma560_drives,
                           sized_torque_sensors, with_tool)
 from torque_servo.actuator_model import ActuatorParams
 from torque_servo.design import (PAPER_DELAY, DesignResult, DesignSpec, closed_loop_poles, design_compensator,
@@ -191,13 +191,13 @@ M_s 2.97) limit-cycles, 2.2 % of the periods at +-10 V and U std 5.4 V holding t
 (``bench/wrist_chatter.py``); the grid widened by aux 0.05 and zeta 1.0 gives the best worst-case
 M_s at (150, 0.05, 1.0): M_s 1.65, PM 48 deg, no saturation, U std 1.2 V."""
 
-CONTACT_LOCKED = tuple(j for j, name in enumerate(PUMA560_JOINTS) if name in PUMA560_CONTACT_LOCKED)
-"""Joints (0-based) a tool-tip contact locks (robot data: PUMA joints 4, 5).  Their constrained
-compensator is C(z) = 0, feed-forward and Coulomb compensation only (``design.feedforward_only``).  On
-their 1e-4..3e-3 kg.m^2 link the eq (21) design is stable on the whole range of link damping the tip's
-stick friction adds (1 to 30 x f_l) but slow (a closed-loop pole at |z| 0.96), and the outer force loop
-then oscillates at 16 Hz (std 2.9 N at -20 N, in process); with no torque feedback a locked link holds the
-commanded torque up to the motor friction, and the F/T loop closes around it: std 0.08 N (issue 31)."""
+CONTACT_LOCKED = tuple(j for j, name in enumerate(PUMA560_JOINTS) if name in puma560().contact_locked_joints)
+"""Joints (0-based) a tool-tip contact locks (robot data, ``RobotModel.contact_locked_joints``: PUMA joints
+4, 5).  Their constrained compensator is C(z) = 0, feed-forward and Coulomb compensation only
+(``design.feedforward_only``).  On their 1e-4..3e-3 kg.m^2 link the eq (21) design is stable on the whole
+range of link damping the tip's stick friction adds but slow (a closed-loop pole at |z| 0.96,
+``bench/wrist_contact_damping.py``); with no torque feedback a locked link holds the commanded torque up to
+the motor friction, and the F/T loop closes around it (``bench/contact_wrist.py``; issue 31)."""
 
 CONSTRAINED_SPECS = {500.0: DesignSpec(omega_n=300.0, zeta=0.9, aux_pole=0.2),
                      1000.0: DesignSpec(omega_n=400.0, zeta=0.9, aux_pole=0.3)}

@@ -16,7 +16,8 @@ from force_graph import progress
 from force_graph.delay import PeriodDelay
 from opspace_controller.coeff_msg import make_dynamics
 from force_graph.lockstep import Grid
-from opspace_controller.servo import PHASE_FORCE, OpspaceServo, ServoConfig, VelocityEstimator
+from opspace_controller.phases import constrained_flags
+from opspace_controller.servo import OpspaceServo, ServoConfig, VelocityEstimator
 from opspace_controller.task import TaskGains, TaskSelection
 from robot_models import PUMA560_QN
 
@@ -116,7 +117,7 @@ def run(force_of_t, duration: float, servo_rate: float = 200.0, coeff_rate: floa
                 g, v, a = g if isinstance(g, tuple) else (g, None, None)
                 servo.set_goal(t, g, servo.goal[1] if servo.goal else servo.kinematics(q, qd)[1], v, a)
             o = servo.step(t, q, qd, coeffs, t - c_t, f_meas, force_delay * PERIOD)
-            tau, cons = o.tau, locked & (o.phase == PHASE_FORCE)
+            tau, cons = o.tau, constrained_flags(locked, o.phase)
             for key, v in (("t", t), ("fm", f_meas[2]), ("fc", servo.force_reference[2]), ("ph", o.phase),
                            ("x", o.x.copy()), ("tau", np.array(o.tau))):
                 rec[key].append(v)

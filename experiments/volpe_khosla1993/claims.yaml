@@ -131,8 +131,8 @@ claims:
     plot: docs/experiments/volpe_khosla1993/graph_impact.png
     differs: >-
       With the paper's K_fi = 22.5 impact control loses contact once, at the end of its blend, when the integral
-      law pulls the ~30 N left of the 112 N impact peak through 10 N; on our arm K_fi ≤ 12 keeps the contact
-      (K_fi = 10: lowest force after the impact 3.0 N; graph_comparison.IMPACT_BOUNCE_FREE_KFI). In the graph P
+      law pulls the ~30 N left of the 112 N impact peak through 10 N; on our arm K_fi ≤ 15 keeps the contact
+      (K_fi = 10: lowest force after the impact 4.3 N; `python bench/impact_gains.py`). In the graph P
       does not bounce (the servo's Λ-decoupled damping k_v,f = 80 1/s is about 1100 N s/m).
 
   - claim: "hybrid switching: 2 N on / 1 N off at 150 Hz, bidirectional"

@@ -29,9 +29,9 @@ K_FP, K_FI, KV_F = 0.5, 22.5, 80.0
 IMPACT_BOUNCE_FREE_KFI = 10.0
 """K_fi [1/s] at which impact control through the graph keeps the contact at 0.5 m/s (issue 31).  With the
 paper's 22.5 the integral law, taking over at the end of the blend, pulls the force left of the impact
-peak (about 30 N at 0.3 s) through 10 N and off the surface once.  Measured (K_fi: bounces, lowest force
-after 50 ms of contact): 22.5 and 15: 1, 0 N; 12: 0, 0.9 N; 10: 0, 3.0 N; 5: 0, 9.5 N (slower to settle).
-K_fp of the impact phase -0.3 instead of -0.5 also keeps it (0.4 N), -0.7 bounces twice."""
+peak (about 30 N at 0.3 s) through 10 N and off the surface once.  ``bench/impact_gains.py`` (K_fi: bounces,
+lowest force after 50 ms of contact): 22.5: 1, 0 N; 15: 0, 0.35 N; 12: 0, 2.7 N; 10: 0, 4.3 N; 5: 0, 8.6 N
+(and a larger error after 0.8 s).  10 keeps a margin of 4 N."""
 
 CASES = {
     # name: (TaskSpec.strategy, controller parameters, task-spec gains, what)

@@ -64,8 +64,8 @@ def test_inner_loop_improves_force_and_tracking():
 def test_pressing_with_the_tool_horizontal_has_no_limit_cycle():
     """Issue 31, joint 5's case: at q_home the tool is horizontal, so a -10 N press on the plane loads joint 5
     through the tool's lever.  With the wrist's locked-link compensator in contact (the default) the press
-    settles: measured U std <= 1.3 V on every joint, contact force std 0.035 N.  With the free-link loops
-    joint 5 limit-cycles at +-10 V (77 % of the periods, U std 9.0 V) and the tool bounces off the plane."""
+    settles: U std <= 1.5 V on every joint, contact force std 0.053 N.  With the free-link loops joint 5
+    limit-cycles at +-10 V (77 % of the periods, U std 9.0 V) and the tool bounces off (bench/contact_wrist.py)."""
     from experiments.khatib1987 import inprocess
 
     def settled(r):

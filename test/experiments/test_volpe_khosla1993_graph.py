@@ -78,7 +78,8 @@ def test_impact_control_runs_its_fig15_sequence_and_settles(runs):
 
 def test_impact_control_with_the_lowered_integral_gain_keeps_the_contact(runs):
     """Issue 31, Fig 15's claim on our arm: at 0.5 m/s with the paper's K_fi = 22.5 the tool leaves the surface
-    once at the end of the blend; with K_fi = 10 it never does (lowest force after the impact 3.0 N)."""
+    once at the end of the blend; with K_fi = 10 it never does (lowest force after the impact 4.3 N,
+    bench/impact_gains.py)."""
     m, paper = impact_metrics(runs["impact_kfi10"]), impact_metrics(runs["impact"])
     assert m["bounces"] == 0 and m["stable"] and abs(m["final_error"]) < 0.5, m
     tc = runs["impact_kfi10"]["t"] - runs["impact_kfi10"]["first_contact_t"]
