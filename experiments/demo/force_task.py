@@ -30,7 +30,7 @@ import numpy as np
 
 from experiments.common.metrics import rise_time, saturation
 from experiments.common.output import add_out_argument, out_dir
-from experiments.khatib1987.graph_run import PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
+from experiments.khatib1987.graph_run import COMMAND_LEAD_S, PUMA_JOINTS, Q_PRESS, task_spec_msg, tip_height
 from force_graph import dds_config
 from force_graph import progress, qos
 from force_graph import bag
@@ -49,11 +49,6 @@ CONTROLLER_PARAMS = {"use_sim_time": True, "mode": "lockstep", "rate": 200.0, "c
 """opspace_controller's parameters in the demo (a replay of its bag into a fresh controller uses the same).
 ``blend_time`` 0: a force command is the paper's step, applied at its stamp (the node's default blends it
 in over 0.1 s, which alone makes a 10-90 % rise of ~70 ms)."""
-COMMAND_LEAD_S = 0.5
-"""A command is published this much plant time before its stamp [s]: the controller schedules it and
-applies it exactly at the stamp.  One that arrives after the controller passed its stamp is applied on
-arrival -- when depends on the machine's speed (a 20 ms lead was too short on a quiet machine: two runs
-differed from the first pose command on)."""
 PAPER = {"force_rise_s": 0.02, "steady_error": 0.12}
 """Khatib 1987 sec. IX: force rise < 0.02 s, steady error < 12 % (COSMOS on the PUMA 560)."""
 

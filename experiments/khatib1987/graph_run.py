@@ -33,6 +33,11 @@ Q_PRESS = PUMA560_Q_TOOL_DOWN.copy()
 straight down and the contact force passes through the wrist centre (no moment on joint 5; a press with
 the tool horizontal, which loads joint 5 through the tool's lever, settles too since issue 31, see
 docs/experiments/khatib1987.md)."""
+COMMAND_LEAD_S = 0.5
+"""A command is published this much plant time before its stamp [s]: the controller schedules it and
+applies it exactly at the stamp.  One that arrives after the controller passed its stamp is applied on
+arrival -- when depends on the machine's speed (a 20 ms lead was too short for the demo on a quiet
+machine; 50 ms here let a loaded suite run apply a square-wave step late: 66 % steady error)."""
 SURFACE_GAP = 0.005
 """Plane placed this far below the tool tip at q_home [m]."""
 
@@ -144,9 +149,9 @@ def run(force_schedule, duration: float, domain_id: int | None = None, servo_rat
                 g.check_alive()
                 if time.monotonic() > deadline:
                     raise TimeoutError(f"graph run incomplete after {timeout} s: {len(st)} states")
-                # publish the commands of the next 50 ms ahead (stamped: applied at their stamp)
+                # publish the commands of the next COMMAND_LEAD_S ahead (stamped: applied at their stamp)
                 t_now = max(st, default=0) * 1e-9
-                while sent < len(force_schedule) and force_schedule[sent][0] <= t_now + 0.05:
+                while sent < len(force_schedule) and force_schedule[sent][0] <= t_now + COMMAND_LEAD_S:
                     ts, fz = force_schedule[sent]
                     w = pub_f.msg_type()
                     w.header.frame_id = "base_link"
